@@ -1,0 +1,299 @@
+"""The stationary model: pads, calliper, carrier, pins, piston as sparse M, K with named springs.
+
+``K = K0 + sum_j k_j K_j``: every interface spring is kept as a separate unit-stiffness term so
+that a new stiffness value changes K exactly without rebuilding anything (Eq. 11 with the
+spring terms of Table III split out). The same object holds a full finite-element model and its
+Craig-Bampton reduction (then some DOFs are modal coordinates, direction ``"q"``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sps
+
+from ..checks import nonnegative, square
+from ..errors import ParameterError, nearest
+
+__all__ = ["Spring", "Damping", "Nodes", "Contacts", "StationaryModel", "DIRECTIONS"]
+
+#: DOF directions: cylindrical displacements about the disc axis, or a generalised coordinate.
+DIRECTIONS = ("r", "theta", "z", "q")
+
+
+def _csr(name: str, a, n: int | None = None) -> sps.csr_matrix:
+    a = sps.csr_matrix(a, dtype=float)
+    square(name, a, n)
+    return a
+
+
+def _check_symmetric(name: str, a: sps.csr_matrix, rtol: float = 1e-9) -> None:
+    scale = abs(a).max() if a.nnz else 0.0
+    diff = abs(a - a.T).max() if a.nnz else 0.0
+    if diff > rtol * max(scale, 1e-300):
+        raise ParameterError(f"{name} is not symmetric: max |A - A^T| = {diff:.3g} > {rtol:g} * max |A| = {rtol * scale:.3g}")
+
+
+@dataclass(frozen=True)
+class Spring:
+    """A named interface spring: its value times a unit-stiffness matrix adds to K.
+
+    Parameters
+    ----------
+    name : str
+        E.g. ``"brake_fluid"``, ``"piston_backplate_z"``.
+    value : float
+        Stiffness in *unit* (N/m or N m/rad), >= 0.
+    matrix : sparse (n, n)
+        K_j, the stiffness matrix of the spring at unit value (symmetric, positive semi-definite).
+    unit : str
+        ``"N/m"`` or ``"N m/rad"``.
+    description : str
+        What it connects.
+    """
+
+    name: str
+    value: float
+    matrix: sps.csr_matrix
+    unit: str = "N/m"
+    description: str = ""
+
+    def __post_init__(self):
+        object.__setattr__(self, "value", nonnegative(f"spring '{self.name}'", self.value))
+        object.__setattr__(self, "matrix", _csr(f"spring '{self.name}' matrix", self.matrix))
+
+
+@dataclass(frozen=True)
+class Damping:
+    """Damping of the stationary parts.
+
+    kind : ``"modal"`` (ratio of every mode of the undamped model, formed as
+    ``C = M Phi diag(2 xi omega) Phi^T M``), ``"rayleigh"`` (``C = alpha M + beta K``),
+    ``"structural"`` (complex stiffness ``K (1 + i eta)`` with eta = 2 ratio) or ``"matrix"``
+    (the given C). The paper uses 0.1 %.
+    """
+
+    kind: str = "modal"
+    ratio: float = 0.001
+    alpha: float = 0.0
+    beta: float = 0.0
+    matrix: sps.csr_matrix | None = None
+
+    def __post_init__(self):
+        kinds = ("modal", "rayleigh", "structural", "matrix", "none")
+        if self.kind not in kinds:
+            raise ParameterError(f"damping kind '{self.kind}' is not one of {kinds}{nearest(self.kind, kinds)}")
+        object.__setattr__(self, "ratio", nonnegative("damping ratio", self.ratio))
+        if self.kind == "matrix":
+            if self.matrix is None:
+                raise ParameterError("damping kind 'matrix' needs a matrix")
+            object.__setattr__(self, "matrix", _csr("damping matrix", self.matrix))
+
+
+@dataclass(frozen=True)
+class Nodes:
+    """Node table in cylindrical coordinates about the disc axis (m, rad, m)."""
+
+    ids: np.ndarray
+    r: np.ndarray
+    theta: np.ndarray
+    z: np.ndarray
+
+    def __post_init__(self):
+        ids = np.asarray(self.ids, dtype=int)
+        object.__setattr__(self, "ids", ids)
+        for name in ("r", "theta", "z"):
+            v = np.asarray(getattr(self, name), dtype=float)
+            if v.shape != ids.shape:
+                raise ParameterError(f"nodes.{name}: expected {ids.shape} but found {v.shape}")
+            if not np.all(np.isfinite(v)):
+                raise ParameterError(f"nodes.{name} has non-finite entries")
+            object.__setattr__(self, name, v)
+        if len(np.unique(ids)) != ids.size:
+            raise ParameterError("nodes: node ids must be unique")
+
+    def index(self, node_ids) -> np.ndarray:
+        """Row positions of *node_ids* in this table."""
+        order = np.argsort(self.ids)
+        pos = np.searchsorted(self.ids, node_ids, sorter=order)
+        pos = np.clip(pos, 0, self.ids.size - 1)
+        found = self.ids[order[pos]] == np.asarray(node_ids)
+        if not np.all(found):
+            missing = np.asarray(node_ids)[~found]
+            raise ParameterError(f"nodes: unknown node ids {missing[:5].tolist()}")
+        return order[pos]
+
+
+@dataclass(frozen=True)
+class Contacts:
+    """Contact nodes on the friction surfaces: side +1 (pad above the disc) or -1 (below), pad name."""
+
+    nodes: np.ndarray
+    side: np.ndarray
+    pad: tuple[str, ...]
+
+    def __post_init__(self):
+        nodes = np.asarray(self.nodes, dtype=int)
+        side = np.asarray(self.side, dtype=int)
+        object.__setattr__(self, "nodes", nodes)
+        object.__setattr__(self, "side", side)
+        object.__setattr__(self, "pad", tuple(self.pad))
+        if side.shape != nodes.shape or len(self.pad) != nodes.size:
+            raise ParameterError(f"contacts: expected {nodes.size} sides and pads but found {side.size} and {len(self.pad)}")
+        if not np.all(np.isin(side, (-1, 1))):
+            raise ParameterError("contacts: side must be +1 or -1")
+        if len(np.unique(nodes)) != nodes.size:
+            raise ParameterError("contacts: a node is listed twice")
+
+    def __len__(self) -> int:
+        return self.nodes.size
+
+    def subset(self, mask) -> "Contacts":
+        """The contacts where *mask* is true (e.g. those in contact after the static analysis)."""
+        idx = np.arange(len(self))[mask]
+        return Contacts(self.nodes[idx], self.side[idx], tuple(self.pad[i] for i in idx))
+
+
+@dataclass(frozen=True)
+class StationaryModel:
+    """Sparse real symmetric stationary model with labelled DOFs and separate spring terms.
+
+    Parameters
+    ----------
+    mass : sparse (n, n)
+        M (kg), symmetric positive definite.
+    stiffness : sparse (n, n)
+        K0 (N/m): everything except the named springs.
+    springs : tuple of Spring
+        Named interface springs; K = K0 + sum value_j matrix_j.
+    damping : Damping
+    nodes : Nodes
+    dof_node : ndarray of int, (n,)
+        Node id of each DOF, -1 for a generalised (modal) coordinate.
+    dof_direction : tuple of str, (n,)
+        ``"r"``, ``"theta"``, ``"z"`` or ``"q"``.
+    contacts : Contacts
+    dof_component : tuple of str, (n,)
+        Component of each DOF (``"pad_inboard"``, ``"calliper"``, ...; ``"modal"`` for q).
+    expansion : sparse or ndarray (n_full, n), optional
+        For a reduced model: the Craig-Bampton basis back to the full DOFs, so that energy
+        shares per component can be evaluated on the full mesh.
+    full_dof_component : tuple of str, optional
+        Component of each full DOF (with *expansion*).
+    full_mass, full_stiffness : sparse, optional
+        The full M and K0 (with *expansion*), for energy shares.
+    """
+
+    mass: sps.csr_matrix
+    stiffness: sps.csr_matrix
+    springs: tuple[Spring, ...]
+    damping: Damping
+    nodes: Nodes
+    dof_node: np.ndarray
+    dof_direction: tuple[str, ...]
+    contacts: Contacts
+    dof_component: tuple[str, ...] | None = None
+    expansion: object | None = None
+    full_dof_component: tuple[str, ...] | None = None
+    full_mass: sps.csr_matrix | None = None
+    full_stiffness: sps.csr_matrix | None = None
+    name: str = "stationary"
+    _dof_lookup: dict = field(default=None, init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        M = _csr("mass", self.mass)
+        n = M.shape[0]
+        K = _csr("stiffness", self.stiffness, n)
+        _check_symmetric("mass", M)
+        _check_symmetric("stiffness", K)
+        object.__setattr__(self, "mass", M)
+        object.__setattr__(self, "stiffness", K)
+        springs = tuple(self.springs)
+        names = [s.name for s in springs]
+        if len(set(names)) != len(names):
+            raise ParameterError(f"springs: duplicate names in {names}")
+        for s in springs:
+            square(f"spring '{s.name}' matrix", s.matrix, n)
+        object.__setattr__(self, "springs", springs)
+        dof_node = np.asarray(self.dof_node, dtype=int)
+        if dof_node.shape != (n,):
+            raise ParameterError(f"dof_node: expected ({n},) but found {dof_node.shape}")
+        object.__setattr__(self, "dof_node", dof_node)
+        dirs = tuple(self.dof_direction)
+        if len(dirs) != n:
+            raise ParameterError(f"dof_direction: expected {n} entries but found {len(dirs)}")
+        bad = sorted(set(dirs) - set(DIRECTIONS))
+        if bad:
+            raise ParameterError(f"dof_direction: unknown direction '{bad[0]}'{nearest(bad[0], DIRECTIONS)}")
+        object.__setattr__(self, "dof_direction", dirs)
+        if self.dof_component is not None:
+            comp = tuple(self.dof_component)
+            if len(comp) != n:
+                raise ParameterError(f"dof_component: expected {n} entries but found {len(comp)}")
+            object.__setattr__(self, "dof_component", comp)
+        if self.damping.kind == "matrix":
+            square("damping matrix", self.damping.matrix, n)
+        lookup = {(int(nd), d): i for i, (nd, d) in enumerate(zip(dof_node, dirs)) if nd >= 0}
+        object.__setattr__(self, "_dof_lookup", lookup)
+        if len(self.contacts) == 0:
+            raise ParameterError("contacts: the contact set is empty")
+        for nd in self.contacts.nodes:
+            for d in ("r", "theta", "z"):
+                if (int(nd), d) not in lookup:
+                    raise ParameterError(f"contact node {int(nd)} has no '{d}' DOF in the DOF map")
+        self.nodes.index(self.contacts.nodes)
+
+    # ------------------------------------------------------------------ structure
+    @property
+    def n(self) -> int:
+        """Number of DOFs."""
+        return self.mass.shape[0]
+
+    def dof(self, node: int, direction: str) -> int:
+        """Row index of the DOF of *node* in *direction*."""
+        try:
+            return self._dof_lookup[(int(node), direction)]
+        except KeyError:
+            raise ParameterError(f"no DOF for node {node} in direction '{direction}'") from None
+
+    def contact_dofs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Indices of the r, theta and z DOFs of the contact nodes (u_p, v_p, w_p), in contact order."""
+        return tuple(np.array([self.dof(nd, d) for nd in self.contacts.nodes], dtype=int) for d in ("r", "theta", "z"))
+
+    def contact_coordinates(self) -> tuple[np.ndarray, np.ndarray]:
+        """(r_i, theta_i) of the contact nodes (m, rad)."""
+        idx = self.nodes.index(self.contacts.nodes)
+        return self.nodes.r[idx], self.nodes.theta[idx]
+
+    @property
+    def spring_names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.springs)
+
+    def spring(self, name: str) -> Spring:
+        for s in self.springs:
+            if s.name == name:
+                return s
+        raise ParameterError(f"unknown stiffness '{name}'{nearest(name, self.spring_names)}; valid: {list(self.spring_names)}")
+
+    # ------------------------------------------------------------------ matrices
+    def stiffness_matrix(self, values: Mapping[str, float] | None = None) -> sps.csr_matrix:
+        """K = K0 + sum_j k_j K_j (N/m), with spring values from *values* or the model's own."""
+        values = dict(values or {})
+        for name in values:
+            self.spring(name)
+        K = self.stiffness.copy()
+        for s in self.springs:
+            k = nonnegative(f"stiffness '{s.name}'", values.get(s.name, s.value))
+            if k:
+                K = K + k * s.matrix
+        return K.tocsr()
+
+    def with_springs(self, **values: float) -> "StationaryModel":
+        """A copy with new spring values (N/m or N m/rad), nothing re-assembled."""
+        for name in values:
+            self.spring(name)
+        springs = tuple(dataclasses.replace(s, value=values.get(s.name, s.value)) for s in self.springs)
+        return dataclasses.replace(self, springs=springs)
