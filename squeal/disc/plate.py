@@ -202,6 +202,7 @@ class AnnularPlate:
             self.edge.translational_stiffness,
             self.edge.rotational_stiffness,
             elements,
+            count=count + 2,
         )
         if rigid:
             lam = lam[1:]

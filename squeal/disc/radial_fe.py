@@ -49,6 +49,7 @@ def radial_fe_eigenvalues(
     translational_stiffness: float,
     rotational_stiffness: float,
     elements: int,
+    count: int | None = None,
 ) -> np.ndarray:
     """Eigenvalues omega^2 (rad^2/s^2, ascending) of the radial plate problem of order *n*.
 
@@ -68,32 +69,35 @@ def radial_fe_eigenvalues(
         Inner-edge springs per metre of edge, k_w (N/m^2) and k_phi (N/rad); ``inf`` clamps.
     elements : int
         Number of equal cubic Hermite elements.
+    count : int, optional
+        Return only the lowest *count* eigenvalues (faster).
     """
     nu = poissons_ratio
-    nodes = np.linspace(a, b, elements + 1)
+    h = (b - a) / elements
+    xi = 0.5 * (_GAUSS_X + 1.0)
+    N0, N1, N2 = _hermite(xi, h)  # (4, q): the same on every element of the uniform mesh
+    r = a + h * (np.arange(elements)[:, None] + xi[None, :])  # (e, q)
+    w = 0.5 * _GAUSS_W * h * r
+    kap_r = np.broadcast_to(N2, (elements,) + N2.shape)  # (e, 4, q)
+    kap_t = N1[None] / r[:, None] - n**2 * N0[None] / r[:, None] ** 2
+    twist = N1[None] / r[:, None] - N0[None] / r[:, None] ** 2
+    bend = kap_r + kap_t
+    wq = w[:, None, :]
+    ke = flexural_rigidity * (
+        np.einsum("eiq,ejq->eij", bend * wq, bend)
+        - (1 - nu) * (np.einsum("eiq,ejq->eij", kap_r * wq, kap_t) + np.einsum("eiq,ejq->eij", kap_t * wq, kap_r))
+        + 2 * (1 - nu) * n**2 * np.einsum("eiq,ejq->eij", twist * wq, twist)
+    )
+    me = mass_per_area * np.einsum("iq,ejq->eij", N0, N0[None] * wq)
     ndof = 2 * (elements + 1)
     K = np.zeros((ndof, ndof))
     M = np.zeros((ndof, ndof))
-    xi = 0.5 * (_GAUSS_X + 1.0)
-    wq = 0.5 * _GAUSS_W
-    for e in range(elements):
-        r0, r1 = nodes[e], nodes[e + 1]
-        h = r1 - r0
-        r = r0 + h * xi
-        N0, N1, N2 = _hermite(xi, h)
-        kap_r = N2
-        kap_t = N1 / r - n**2 * N0 / r**2
-        twist = N1 / r - N0 / r**2
-        w = wq * h * r
-        ke = flexural_rigidity * (
-            (kap_r + kap_t) * w @ (kap_r + kap_t).T
-            - (1 - nu) * ((kap_r * w) @ kap_t.T + (kap_t * w) @ kap_r.T)
-            + 2 * (1 - nu) * n**2 * (twist * w) @ twist.T
-        )
-        me = mass_per_area * (N0 * w) @ N0.T
-        sl = slice(2 * e, 2 * e + 4)
-        K[sl, sl] += ke
-        M[sl, sl] += me
+    for i in range(4):
+        for j in range(4):
+            rows = 2 * np.arange(elements) + i
+            cols = 2 * np.arange(elements) + j
+            np.add.at(K, (rows, cols), ke[:, i, j])
+            np.add.at(M, (rows, cols), me[:, i, j])
     keep = np.ones(ndof, dtype=bool)
     for dof, k in ((0, translational_stiffness), (1, rotational_stiffness)):
         if np.isinf(k):
@@ -102,4 +106,5 @@ def radial_fe_eigenvalues(
             K[dof, dof] += k * a
     K = K[np.ix_(keep, keep)]
     M = M[np.ix_(keep, keep)]
-    return scipy.linalg.eigh(K, M, eigvals_only=True)
+    subset = None if count is None else [0, min(count, K.shape[0]) - 1]
+    return scipy.linalg.eigh(K, M, eigvals_only=True, subset_by_index=subset)

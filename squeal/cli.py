@@ -1,0 +1,134 @@
+"""The ``squeal`` command: one entry point, one subcommand per job.
+
+Bad input of any kind prints one line ``squeal: error: ...`` on standard error and exits with
+status 2, without a traceback and without leaving partial output files.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from .errors import SquealError
+
+__all__ = ["main"]
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit 2 (argparse's own default prints the usage too)
+        self.exit(2, f"squeal: error: {message}\n")
+
+
+def _cmd_disc(args) -> int:
+    from .config import load_config, plate_from_config
+
+    cfg = load_config(args.config)
+    plate = plate_from_config(cfg)
+    d = cfg["disc"]
+    modes = plate.modes(nodal_circles=d["nodal_circles"], max_nodal_diameters=d["max_nodal_diameters"])
+    out = {"plate": _plate_dict(plate), "modes": _modes_list(modes)}
+    print(_plate_line(plate))
+    print(f"{len(modes)} modes (k in {sorted(set(modes.k.tolist()))}, |l| <= {d['max_nodal_diameters']})")
+    print(f"{'k':>3} {'l':>4} {'frequency_hz':>14}")
+    for k, l, f in zip(modes.k, modes.l, modes.frequency_hz):
+        print(f"{k:>3} {l:>4} {f:>14.1f}")
+    if args.fit:
+        from .measurements import read_measurements
+        from .progress import Progress
+        from .tuning import fit_disc
+
+        meas = read_measurements(args.fit)
+        bar = Progress(1, "fitting")
+        fit = fit_disc(plate, meas, progress=bar)
+        bar.close()
+        print()
+        print(f"Fit to {args.fit} ({len(fit.rows)} disc modes): bounded least squares on relative residuals")
+        for name, unit in (("translational_stiffness", "N/m^2"), ("rotational_stiffness", "N/rad"), ("thickness", "m")):
+            if any(name in b for b in fit.at_bound):
+                print(f"  {name:<24} {fit.values[name]:.4g} {unit} (at its bound: no standard error)")
+            else:
+                print(f"  {name:<24} {fit.values[name]:.4g} +- {fit.std_errors[name]:.2g} {unit}")
+        print(f"  RMS relative residual {100 * fit.rms:.2f} %, worst {100 * fit.max_abs_residual:.2f} %")
+        print(f"{'k':>3} {'l':>4} {'measured_hz':>12} {'model_hz':>10} {'residual_%':>11}  label")
+        for r in fit.rows:
+            print(f"{r.k:>3} {r.l:>4} {r.measured_hz:>12.1f} {r.model_hz:>10.1f} {100 * r.residual:>11.2f}  {r.label}")
+        out["fit"] = {
+            "measurements": str(args.fit),
+            "values": fit.values,
+            "std_errors": fit.std_errors,
+            "log10_std_errors": fit.log10_std_errors,
+            "at_bound": list(fit.at_bound),
+            "rms_relative_residual": fit.rms,
+            "rows": [
+                {"line": r.line, "label": r.label, "k": r.k, "l": r.l, "measured_hz": r.measured_hz,
+                 "model_hz": r.model_hz, "residual": r.residual}
+                for r in fit.rows
+            ],
+            "fitted_plate": _plate_dict(fit.plate),
+        }
+    if args.json:
+        from .io import write_json
+
+        write_json(args.json, out)
+        print(f"wrote {args.json}")
+    return 0
+
+
+def _plate_dict(plate) -> dict:
+    return {
+        "inner_radius_m": plate.inner_radius,
+        "outer_radius_m": plate.outer_radius,
+        "thickness_m": plate.thickness,
+        "youngs_modulus_pa": plate.youngs_modulus,
+        "poissons_ratio": plate.poissons_ratio,
+        "density_kg_m3": plate.density,
+        "inner_edge": plate.edge.describe(),
+        "translational_stiffness_n_m2": plate.edge.translational_stiffness if math.isfinite(plate.edge.translational_stiffness) else "inf",
+        "rotational_stiffness_n_rad": plate.edge.rotational_stiffness if math.isfinite(plate.edge.rotational_stiffness) else "inf",
+        "damping_ratio": plate.damping_ratio,
+    }
+
+
+def _modes_list(modes) -> list:
+    return [{"k": int(k), "l": int(l), "frequency_hz": float(f)} for k, l, f in zip(modes.k, modes.l, modes.frequency_hz)]
+
+
+def _plate_line(plate) -> str:
+    return (
+        f"Disc: Kirchhoff annular plate a = {1e3 * plate.inner_radius:g} mm, b = {1e3 * plate.outer_radius:g} mm, "
+        f"h = {1e3 * plate.thickness:g} mm, E = {plate.youngs_modulus / 1e9:g} GPa, nu = {plate.poissons_ratio:g}, "
+        f"rho = {plate.density:g} kg/m^3, inner edge {plate.edge.describe()}"
+    )
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="squeal", description="Disc-brake squeal by the moving-load complex eigenvalue method.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    p = sub.add_parser("disc", help="natural modes of the annular-plate disc; --fit tunes it to measured modes")
+    p.add_argument("config", nargs="?", help="TOML configuration (default: the paper's disc, clamped inner edge)")
+    p.add_argument("--fit", metavar="MEASURED.csv", help="fit k_w, k_phi and thickness to the disc_mode rows")
+    p.add_argument("--json", metavar="FILE", help="write the result as JSON")
+    p.set_defaults(func=_cmd_disc)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the CLI; returns the exit status (0 success, 2 bad input)."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse: --help (0) or a usage error (2)
+        return int(exc.code or 0)
+    try:
+        return args.func(args)
+    except SquealError as exc:
+        print(f"squeal: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("squeal: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
