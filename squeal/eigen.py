@@ -1,0 +1,159 @@
+"""Complex eigenvalue analysis of a second-order system: spectrum, noise index, solvers.
+
+Eigenvalues lambda = sigma + i omega of ``(lambda^2 M + lambda C + K) x = 0``; sigma > 0 is a
+predicted instability (a squeal candidate) and the noise index is
+alpha = sigma / sqrt(sigma^2 + omega^2) (paper section 6). Of each conjugate pair one member,
+omega > 0, is kept.
+
+Solvers are callables ``solver(system, left=False) -> (lam, X, Y)`` taking a
+:class:`~squeal.system.SecondOrderSystem` and returning all 2n eigenvalues, right eigenvectors
+(displacement part, columns) and optionally left eigenvectors:
+
+* :func:`solve_pencil`: the naive ``scipy.linalg.eig(A, B)`` of the Appendix A pencil (QZ);
+* :func:`solve_standard`: ``M^-1`` applied by one LU factorisation, then the standard
+  eigenproblem of the companion matrix (real arithmetic when the system is real) - the default.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+
+from .parametric import OperatingPoint
+from .system import SecondOrderSystem
+
+__all__ = ["Spectrum", "solve_pencil", "solve_standard", "spectrum", "noise_index"]
+
+
+def noise_index(lam: np.ndarray) -> np.ndarray:
+    """alpha = sigma / |lambda| (dimensionless), 0 where lambda = 0."""
+    lam = np.asarray(lam)
+    mag = np.abs(lam)
+    return np.divide(lam.real, mag, out=np.zeros(lam.shape), where=mag > 0)
+
+
+def solve_pencil(system: SecondOrderSystem, left: bool = False):
+    """All eigenvalues of ``(A + lambda B) z = 0`` by QZ (``scipy.linalg.eig(A, B)``), the baseline."""
+    fo = system.to_first_order()
+    n = system.n
+    if left:
+        mu, Y, X = scipy.linalg.eig(fo.A, fo.B, left=True, right=True)
+    else:
+        mu, X = scipy.linalg.eig(fo.A, fo.B)
+        Y = None
+    lam = -mu
+    return lam, X[:n], (None if Y is None else Y[:n])
+
+
+def solve_standard(system: SecondOrderSystem, left: bool = False):
+    """Eigenvalues via the companion matrix ``[[0, I], [-M^-1 K, -M^-1 C]]`` (one LU of M).
+
+    Real systems (the real cos/sin disc basis) are solved in real arithmetic (LAPACK dgeev),
+    which returns exact conjugate pairs.
+    """
+    M, C, K = (np.asarray(a.toarray() if hasattr(a, "toarray") else a) for a in (system.M, system.C, system.K))
+    n = system.n
+    lu = scipy.linalg.lu_factor(M, check_finite=False)
+    X = scipy.linalg.lu_solve(lu, np.hstack([K, C]), check_finite=False)
+    dtype = X.dtype
+    A = np.zeros((2 * n, 2 * n), dtype=dtype)
+    A[:n, n:] = np.eye(n)
+    A[n:, :n] = -X[:, :n]
+    A[n:, n:] = -X[:, n:]
+    if left:
+        lam, Wl, Xr = scipy.linalg.eig(A, left=True, right=True, check_finite=False)
+        # w^H = y^H B for the pencil's left vector y = [a; b], and b (the quadratic problem's
+        # left vector, b^H (lam^2 M + lam C + K) = 0) solves M^H b = w_2
+        Y = scipy.linalg.lu_solve(lu, Wl[n:], trans=2, check_finite=False)
+    else:
+        lam, Xr = scipy.linalg.eig(A, check_finite=False, overwrite_a=True)
+        Y = None
+    return lam, Xr[:n], Y
+
+
+@dataclass(frozen=True)
+class Spectrum:
+    """Eigenvalues with omega > 0 (one of each conjugate pair), ascending in frequency.
+
+    Attributes
+    ----------
+    eigenvalues : ndarray of complex
+        lambda = sigma + i omega (1/s, rad/s).
+    vectors : ndarray (n, m) or None
+        Right eigenvectors (displacement part), unit 2-norm, in the system's coordinates.
+    left : ndarray (n, m) or None
+        Left eigenvectors, when requested.
+    point : OperatingPoint or None
+    labels : tuple of str
+    """
+
+    eigenvalues: np.ndarray
+    vectors: np.ndarray | None = None
+    left: np.ndarray | None = None
+    point: OperatingPoint | None = None
+    labels: tuple = field(default=())
+
+    def __len__(self) -> int:
+        return self.eigenvalues.size
+
+    @property
+    def sigma(self) -> np.ndarray:
+        """Real parts (1/s): growth rate if > 0."""
+        return self.eigenvalues.real
+
+    @property
+    def omega(self) -> np.ndarray:
+        """Imaginary parts (rad/s)."""
+        return self.eigenvalues.imag
+
+    @property
+    def frequency_hz(self) -> np.ndarray:
+        return self.eigenvalues.imag / (2 * np.pi)
+
+    @property
+    def noise_index(self) -> np.ndarray:
+        return noise_index(self.eigenvalues)
+
+    def unstable_mask(self, tol: float = 1e-9) -> np.ndarray:
+        """sigma > tol |lambda| (the tolerance keeps rounding noise out)."""
+        return self.sigma > tol * np.abs(self.eigenvalues)
+
+    def unstable(self, tol: float = 1e-9) -> np.ndarray:
+        """Indices of unstable modes, largest noise index first."""
+        idx = np.flatnonzero(self.unstable_mask(tol))
+        return idx[np.argsort(-self.noise_index[idx], kind="stable")]
+
+    def select(self, idx) -> "Spectrum":
+        idx = np.asarray(idx)
+        return Spectrum(
+            self.eigenvalues[idx],
+            None if self.vectors is None else self.vectors[:, idx],
+            None if self.left is None else self.left[:, idx],
+            self.point,
+            self.labels,
+        )
+
+    def band(self, low_hz: float = 0.0, high_hz: float = np.inf) -> "Spectrum":
+        """Modes with low_hz <= frequency <= high_hz."""
+        f = self.frequency_hz
+        return self.select(np.flatnonzero((f >= low_hz) & (f <= high_hz)))
+
+
+def spectrum(system: SecondOrderSystem, solver=solve_standard, *, left: bool = False, point=None, tol: float = 1e-12) -> Spectrum:
+    """Solve *system* with *solver* and keep omega > 0 (one of each pair), ascending.
+
+    Eigenvalues with |omega| <= tol |lambda| (over-damped or static) are dropped.
+    """
+    lam, X, Y = solver(system, left=left)
+    keep = lam.imag > tol * np.maximum(np.abs(lam), 1e-300)
+    lam, X = lam[keep], X[:, keep]
+    Y = None if Y is None else Y[:, keep]
+    order = np.argsort(lam.imag, kind="stable")
+    lam, X = lam[order], X[:, order]
+    X = X / np.linalg.norm(X, axis=0)
+    if Y is not None:
+        Y = Y[:, order]
+        Y = Y / np.linalg.norm(Y, axis=0)
+    return Spectrum(lam, X, Y, point, system.labels)

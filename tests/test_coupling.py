@@ -1,0 +1,142 @@
+"""The moving-load eigenanalysis against limits and independent solves (formulation.md ladder, step 3-4)."""
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from squeal.coupling import couple
+from squeal.eigen import solve_pencil, solve_standard, spectrum
+from squeal.minimal import two_dof, two_dof_threshold
+
+from toy import toy_disc, toy_stationary
+
+
+@pytest.fixture(scope="module")
+def toy():
+    st = toy_stationary()
+    disc = toy_disc()
+    return st, disc
+
+
+def _spec(brake, mu, omega, solver=solve_standard):
+    p = brake.system.point(mu, omega)
+    return spectrum(brake.system.at(p), solver)
+
+
+@pytest.mark.parametrize("omega", [0.0, 6.2, 60.0, -30.0])
+def test_no_instability_without_friction(toy, omega):
+    st, disc = toy
+    brake = couple(st, disc, damping=np.zeros((st.n, st.n)))
+    s = _spec(brake, 0.0, omega)
+    # Undamped and frictionless: purely imaginary spectrum. |sigma| stays at rounding level
+    # (1e-12 |lambda| is ~1e4 eps for a matrix of this condition); 1e-9 is the issue's bound.
+    assert np.all(s.sigma <= 1e-9 * np.abs(s.eigenvalues))
+    assert len(s) == brake.n
+
+
+def test_static_coupled_frequencies_equal_constrained_symmetric_solve(toy):
+    """Omega = 0, mu = 0, undamped: the stationary model and the disc joined by w_p = S y,
+    solved as a real symmetric problem on the null space of the constraint (built here)."""
+    st, disc = toy
+    brake = couple(st, disc, damping=np.zeros((st.n, st.n)))
+    s = _spec(brake, 0.0, 0.0)
+    # independent: real disc basis R cos(l theta), R sin(l theta) from the plate's radial functions
+    r, th = st.contact_coordinates()
+    iu, iv, iw = st.contact_dofs()
+    plate = disc.plate
+    scale = 1.0 / np.sqrt(plate.mass_per_area * plate.outer_radius**2)
+    cols, w2 = [], []
+    for k, l, om, R in zip(disc.k, disc.l, disc.omega, disc.radial(r)):
+        if l == 0:
+            cols.append(R * scale); w2.append(om**2)
+        elif l > 0:
+            cols.append(np.sqrt(2) * R * np.cos(l * th) * scale); w2.append(om**2)
+            cols.append(np.sqrt(2) * R * np.sin(l * th) * scale); w2.append(om**2)
+    Sr = np.array(cols).T
+    n, N = st.n, Sr.shape[1]
+    Mg = scipy.linalg.block_diag(st.mass.toarray(), np.eye(N))
+    Kg = scipy.linalg.block_diag(st.stiffness_matrix().toarray(), np.diag(w2))
+    G = np.zeros((len(iw), n + N))
+    G[np.arange(len(iw)), iw] = 1.0
+    G[:, n:] = -Sr
+    Z = scipy.linalg.null_space(G)
+    w = np.sqrt(scipy.linalg.eigh(Z.T @ Kg @ Z, Z.T @ Mg @ Z, eigvals_only=True))
+    # both are exact solves of the same problem: agreement to rounding (1e-9 relative)
+    np.testing.assert_allclose(np.sort(s.omega), w, rtol=1e-9)
+
+
+def test_spectrum_closed_under_conjugation_complex_form(toy):
+    st, disc = toy
+    brake = couple(st, disc, damping=1e-5 * st.stiffness_matrix().toarray(), real=False)
+    sys = brake.system.at(brake.system.point(0.7, 6.2))
+    lam, _, _ = solve_pencil(sys)
+    # the complex (paper) form has complex matrices; the physics is real, so each lambda has
+    # its conjugate in the set, to the accuracy of QZ (1e-9 relative)
+    for x in lam:
+        assert np.min(np.abs(lam - np.conj(x))) < 1e-9 * abs(x)
+
+
+def test_real_form_equals_complex_form_and_naive_solver(toy):
+    st, disc = toy
+    C = 1e-5 * st.stiffness_matrix().toarray()
+    real = couple(st, disc, damping=C, real=True)
+    cplx = couple(st, disc, damping=C, real=False)
+    a = _spec(real, 0.7, 6.2)
+    b = _spec(cplx, 0.7, 6.2, solver=solve_pencil)
+    assert len(a) == len(b)
+    np.testing.assert_allclose(a.eigenvalues, b.eigenvalues, rtol=1e-8)
+    assert np.isrealobj(real.system.at(real.system.point(0.7, 6.2)).K)
+
+
+def test_mirror_symmetric_model_same_spectrum_for_reversed_speed(toy):
+    st, disc = toy
+    brake = couple(st, disc, damping=1e-5 * st.stiffness_matrix().toarray())
+    a = _spec(brake, 0.6, 6.2)
+    b = _spec(brake, 0.6, -6.2)  # d = sign(Omega) reverses the friction with the speed
+    np.testing.assert_allclose(a.eigenvalues, b.eigenvalues, rtol=1e-9)
+    # and friction reversed alone is not a symmetry (the test can fail)
+    c = _spec(brake, 0.6, 60.0)
+    assert np.max(np.abs(c.eigenvalues - a.eigenvalues)) > 1e-6 * np.max(np.abs(a.eigenvalues))
+
+
+def _max_sigma(system, mu):
+    s = spectrum(system.at(system.point(mu, 0.0)))
+    return np.max(s.sigma / np.abs(s.eigenvalues))
+
+
+def test_two_dof_threshold_closed_form():
+    sys = two_dof()
+    mu_c = two_dof_threshold()
+    lo, hi = 0.5 * mu_c, 2.0 * mu_c
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if _max_sigma(sys, mid) > 1e-9:
+            hi = mid
+        else:
+            lo = mid
+    # sigma grows like sqrt(mu - mu_c): the 1e-9 detection level shifts the bisected threshold
+    # by ~1e-18 relative; the 1e-6 bound is the issue's
+    assert abs(hi / mu_c - 1) < 1e-6
+
+
+def test_two_dof_damping_stabilises_below_threshold():
+    mu_c = two_dof_threshold()
+    sys = two_dof(c=20.0)
+    for mu in np.linspace(0, 0.99 * mu_c, 7):
+        s = spectrum(sys.at(sys.point(mu, 0.0)))
+        assert np.all(s.sigma < 0)
+    # and well above the threshold the damped model flutters
+    assert _max_sigma(sys, 1.5 * mu_c) > 0
+
+
+def test_bad_operating_points(toy):
+    st, disc = toy
+    brake = couple(st, disc, damping=np.zeros((st.n, st.n)))
+    for kwargs, needle in ((dict(mu=-0.1, omega=1.0), "mu"), (dict(mu=float("nan"), omega=1.0), "mu"),
+                           (dict(mu=0.5, omega=float("inf")), "omega")):
+        with pytest.raises(ValueError, match=needle):
+            brake.system.point(**kwargs)
+    with pytest.raises(ValueError, match="did you mean 'fluid'"):
+        brake.system.point(0.5, 1.0, {"fluidd": 1e6})
+    with pytest.raises(ValueError, match="empty"):
+        couple(st, disc, damping=np.zeros((st.n, st.n)), contact_mask=np.zeros(len(st.contacts), bool))
