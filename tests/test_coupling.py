@@ -140,3 +140,51 @@ def test_bad_operating_points(toy):
         brake.system.point(0.5, 1.0, {"fluidd": 1e6})
     with pytest.raises(ValueError, match="empty"):
         couple(st, disc, damping=np.zeros((st.n, st.n)), contact_mask=np.zeros(len(st.contacts), bool))
+
+
+def test_tracking_keeps_identity_through_coalescence():
+    from squeal.sweep import sweep
+
+    mu_c = two_dof_threshold()
+    sys = two_dof(c=0.0)
+    mus = np.linspace(0.2 * mu_c, 1.8 * mu_c, 81)
+    sw = sweep(sys, "mu", mus, workers=1)
+    assert sw.eigenvalues.shape == (2, 81)
+    after = mus > mu_c * 1.01
+    sig = sw.sigma[:, after]
+    # beyond the threshold one track grows and the other decays at every step: the tracks do
+    # not swap (sorting by frequency would, since both share one frequency there)
+    assert (np.all(sig[0] > 0) and np.all(sig[1] < 0)) or (np.all(sig[0] < 0) and np.all(sig[1] > 0))
+    # before it, the two tracks keep their frequency order and move continuously
+    f = sw.frequency_hz[:, ~after]
+    assert np.all(np.diff(np.sign(f[0] - f[1])) == 0)
+
+
+def test_parallel_sweep_equals_serial():
+    from squeal.sweep import sweep
+
+    sys = two_dof(c=5.0)
+    mus = np.linspace(0.0, 1.0, 24)
+    a = sweep(sys, "mu", mus, workers=1)
+    b = sweep(sys, "mu", mus, workers=2)
+    np.testing.assert_allclose(a.eigenvalues, b.eigenvalues, rtol=1e-12)
+
+
+def test_energy_shares_partition_and_virial(toy):
+    from squeal.participation import EnergyPartition
+
+    st, disc = toy
+    brake = couple(st, disc, damping=np.zeros((st.n, st.n)))
+    s = _spec(brake, 0.0, 0.0)
+    part = EnergyPartition(brake)
+    springs = brake.system.spring_values
+    disc_dominated = 0
+    for i in range(len(s)):
+        p = part(s.eigenvalues[i], s.vectors[:, i], springs)
+        assert abs(sum(p.kinetic.values()) - 1) < 1e-12 and abs(sum(p.strain.values()) - 1) < 1e-12
+        # undamped, static, frictionless mode: kinetic = strain energy (Rayleigh quotient);
+        # the two are summed from different matrices, so this checks T, S and the partition
+        tk, ts = p.totals
+        assert abs(tk / ts - 1) < 1e-8
+        disc_dominated += p.dominant == "disc"
+    assert 0 < disc_dominated < len(s)
