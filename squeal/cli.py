@@ -10,6 +10,8 @@ import argparse
 import math
 import sys
 
+import numpy as np
+
 from .errors import SquealError
 
 __all__ = ["main"]
@@ -75,6 +77,79 @@ def _cmd_disc(args) -> int:
     return 0
 
 
+def _say(quiet):
+    import time
+
+    t0 = time.perf_counter()
+
+    def say(step):
+        if not quiet:
+            print(f"[{time.perf_counter() - t0:6.1f} s] {step}", file=sys.stderr, flush=True)
+
+    return say
+
+
+def _load(args):
+    from .config import load_config
+
+    return load_config(getattr(args, "config", None))
+
+
+def _cmd_analyze(args) -> int:
+    from pathlib import Path
+
+    from .analysis import build_model, compare_table4, solve_point, table4_bands
+    from .io import write_json
+    from .plots import plot_noise_index
+
+    cfg = _load(args)
+    if args.solver:
+        cfg["analysis"]["solver"] = args.solver
+    a = cfg["analysis"]
+    say = _say(args.quiet)
+    model = build_model(cfg, progress=say)
+    info = model.info
+    print(f"stationary DOFs {info['stationary_dofs']}"
+          + (f", reduced {info['reduced_dofs']} ({info['fixed_interface_modes']} fixed-interface modes)" if "reduced_dofs" in info else "")
+          + (f", contact nodes {info['contact_nodes_active']}/{info['contact_nodes_total']}" if "contact_nodes_total" in info else "")
+          + f", disc modes {info['disc_modes']}, coupled DOFs {info['coupled_dofs']}"
+          + (f", projected {info['projected_dofs']}" if "projected_dofs" in info else ""))
+    band = tuple(a["band_hz"])
+    results = []
+    for omega in a["disc_speeds"]:
+        for mu in a["friction_coefficient"]:
+            say(f"eigen solve mu = {mu:g}, Omega = {omega:g} rad/s")
+            results.append(solve_point(model, model.point(mu, omega), band))
+    out = {"config": cfg.get("_path", "built-in default"), "model": info, "band_hz": list(band), "operating_points": []}
+    for r in results:
+        s, p = r.spectrum, r.spectrum.point
+        u = s.unstable()
+        print(f"\nmu = {p.mu:g}, Omega = {p.omega:g} rad/s: {len(s)} modes in {band[0]:g}-{band[1]:g} Hz, {u.size} unstable")
+        if u.size:
+            print(f"{'frequency_hz':>12} {'sigma_per_s':>12} {'noise_index':>12}  {'dominant':<20} nodal diameters (share of disc energy)")
+        for i in u:
+            part = r.participation[i]
+            nd = ", ".join(f"{l} ({sh:.2f})" for l, sh in part.nodal_diameters[:2])
+            print(f"{s.frequency_hz[i]:>12.1f} {s.sigma[i]:>12.4g} {s.noise_index[i]:>12.4g}  {part.dominant:<20} {nd}")
+        d = r.to_dict()
+        d["table4"] = compare_table4(s.frequency_hz[u])
+        out["operating_points"].append(d)
+    print(f"\nTable IV (experimental squeal, paper) + 200 Hz against the predicted unstable frequencies:")
+    for r, d in zip(results, out["operating_points"]):
+        hits = sum(b["hit"] for b in d["table4"])
+        line = "; ".join(
+            f"{b['target_low_hz']:.0f}-{b['target_high_hz']:.0f} Hz: {'hit' if b['hit'] else 'miss'}"
+            + (f" ({b['nearest_unstable_hz']:.0f})" if np.isfinite(b["nearest_unstable_hz"]) else "")
+            for b in d["table4"])
+        print(f"  Omega = {r.spectrum.point.omega:g}, mu = {r.spectrum.point.mu:g}: {hits}/4 bands hit. {line}")
+    outdir = Path(args.out)
+    json_path = Path(args.json) if args.json else outdir / "analysis.json"
+    plot_noise_index(results, outdir / "noise_index.png", bands=table4_bands(), title="Predicted unstable modes")
+    write_json(json_path, out)
+    print(f"wrote {json_path} and {outdir / 'noise_index.png'}")
+    return 0
+
+
 def _plate_dict(plate) -> dict:
     return {
         "inner_radius_m": plate.inner_radius,
@@ -110,6 +185,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fit", metavar="MEASURED.csv", help="fit k_w, k_phi and thickness to the disc_mode rows")
     p.add_argument("--json", metavar="FILE", help="write the result as JSON")
     p.set_defaults(func=_cmd_disc)
+
+    p = sub.add_parser("analyze", help="complex eigenvalue analysis of the brake: unstable modes, noise index, plots")
+    p.add_argument("config", nargs="?", help="TOML configuration (default: reference brake, paper's disc and conditions)")
+    p.add_argument("--out", default="squeal-out", help="folder for the plots and the JSON result (default squeal-out)")
+    p.add_argument("--json", metavar="FILE", help="JSON result (default OUT/analysis.json)")
+    p.add_argument("--solver", choices=("full", "projected"), help="override [analysis] solver")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.set_defaults(func=_cmd_analyze)
     return parser
 
 

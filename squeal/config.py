@@ -33,6 +33,8 @@ class Key:
     open_high: bool = False
     choices: tuple | None = None
     item: type | None = None  # element type of a list
+    scalar_ok: bool = False  # a list key that also takes a single value
+    length: int | None = None  # required list length
 
     def range_text(self) -> str:
         if self.choices:
@@ -63,7 +65,35 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "translational_stiffness": _f(1e9, "k_w of an elastic inner edge (N/m^2)", 0.0, None),
         "rotational_stiffness": _f(1e6, "k_phi of an elastic inner edge (N/rad)", 0.0, None),
     },
+    "stationary": {
+        "model": Key(str, "reference", "reference brake, or 'import' with the keys of docs/stationary-import.md",
+                     choices=("reference", "import")),
+        "mesh": Key(str, "default", "reference-brake mesh density", choices=("coarse", "default", "fine")),
+        "pad_modulus": _f(8e9, "in-plane Young's modulus of the friction material (Pa); paper: 5.4e9-10.8e9", 1e8, 1e12),
+        "pad_anisotropy": _f(0.5, "E_z / E_r of the friction material", 0.01, 100.0),
+        "friction_layer_factor": _f(1.0, "Table III factor on the friction-layer moduli", 0.0, 1e6, open_low=True),
+    },
+    "springs": {},  # free-form: stiffness name -> value (N/m or N m/rad), checked against the model
+    "reduction": {
+        "enabled": Key(bool, True, "Craig-Bampton reduction of the stationary model"),
+        "cutoff_hz": _f(0.0, "fixed-interface modes kept up to this frequency (Hz); 0: 2.5 x band top", 0.0, None),
+    },
+    "contact": {
+        "static": Key(bool, True, "static contact analysis first; nodes that lift off drop out of the coupling"),
+        "line_pressure_pa": _f(1.0e6, "brake line pressure (Pa)", 0.0, 1e9, open_low=True),
+    },
+    "analysis": {
+        "friction_coefficient": Key(list, [0.7], "mu, one value or a list", item=float, low=0.0, high=10.0, scalar_ok=True),
+        "disc_speeds": Key(list, [0.01, 6.2], "Omega (rad/s), one value or a list", item=float, low=-1e4, high=1e4, scalar_ok=True),
+        "stationary_damping_ratio": _f(0.001, "modal damping ratio of the stationary parts", 0.0, 1.0),
+        "band_hz": Key(list, [500.0, 10000.0], "[low, high] frequency band reported (Hz)", item=float, low=0.0, high=1e6, length=2),
+        "solver": Key(str, "full", "full solve, or projection onto the mu = 0 modes", choices=("full", "projected")),
+        "projection_cutoff_hz": _f(0.0, "projected solver: basis modes up to this frequency (Hz); 0: 2 x band top", 0.0, None),
+    },
 }
+
+#: Sections whose keys are not fixed by the schema.
+FREE_SECTIONS = ("springs",)
 
 
 def _check_value(path: str, section: str, name: str, key: Key, value: Any) -> Any:
@@ -84,8 +114,12 @@ def _check_value(path: str, section: str, name: str, key: Key, value: Any) -> An
             raise ConfigError(f"{where} = '{value}' is not {key.range_text()}{nearest(value, key.choices)}")
         return value
     elif key.type is list:
+        if key.scalar_ok and not isinstance(value, list):
+            value = [value]
         if not isinstance(value, list) or not value:
             raise ConfigError(f"{where} must be a non-empty list but found {value!r}")
+        if key.length is not None and len(value) != key.length:
+            raise ConfigError(f"{where} must be a list of {key.length} values but found {len(value)}")
         out = []
         for i, v in enumerate(value):
             sub = Key(key.item, None, key.doc, key.low, key.high, key.open_low, key.open_high)
@@ -111,6 +145,13 @@ def validate(raw: dict, path: str = "<config>", schema: dict = SCHEMA) -> dict:
         if not isinstance(table, dict):
             raise ConfigError(f"{path}: '{section}' must be a table [{section}]")
         keys = schema[section]
+        if section == "stationary" and (table.get("model") == "import" or "mass" in table or "stiffness" in table):
+            out[section] = {"model": "import", "table": {k: v for k, v in table.items() if k != "model"}}
+            continue
+        if section in FREE_SECTIONS:
+            for name, value in table.items():
+                out[section][name] = _check_value(path, section, name, _f(0.0, "stiffness", 0.0, None), value)
+            continue
         for name, value in table.items():
             if name not in keys:
                 raise ConfigError(f"{path}: unknown key '{name}' in [{section}]{nearest(name, keys)}")
@@ -132,7 +173,11 @@ def load_config(path: str | Path | None) -> dict:
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{p}: not valid TOML: {exc}") from None
     cfg = validate(raw, str(p))
+    cfg["_path"] = str(p)
     cfg["_base_dir"] = str(p.resolve().parent)
+    lo, hi = cfg["analysis"]["band_hz"]
+    if lo >= hi:
+        raise ConfigError(f"{p}: [analysis] band_hz must be [low, high] with low < high but found {[lo, hi]}")
     return cfg
 
 

@@ -1,0 +1,218 @@
+"""The analysis job behind ``squeal analyze``: build, reduce, couple, solve, report.
+
+Steps (paper section 5): stationary model (the reference brake, or an imported one), static
+contact at the line pressure (nodes that lift off drop out), Craig-Bampton reduction, disc
+modes, the moving-load assembly of Eq. 24, and the complex eigen solve at every operating
+point (mu, Omega). Everything needed to re-evaluate at new inputs is kept in
+:class:`AnalysisModel`.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import time
+from dataclasses import dataclass, field
+from importlib import resources
+
+import numpy as np
+
+from .config import plate_from_config
+from .coupling import CoupledBrake, couple
+from .eigen import Spectrum, solve_standard, spectrum
+from .errors import ConfigError, nearest
+from .participation import EnergyPartition, ModeParticipation
+from .subspace import ProjectedSystem, project_modes
+
+__all__ = ["AnalysisModel", "OperatingResult", "build_model", "solve_point", "table4_bands", "compare_table4"]
+
+
+@dataclass(frozen=True)
+class AnalysisModel:
+    """The assembled, parametric brake with what produced it.
+
+    Attributes
+    ----------
+    brake : CoupledBrake
+    projected : ProjectedSystem or None
+        The subspace fast path (built when asked for).
+    partition : EnergyPartition
+    info : dict
+        Sizes and times of the build steps (s).
+    """
+
+    brake: CoupledBrake
+    projected: ProjectedSystem | None
+    partition: EnergyPartition
+    info: dict = field(default_factory=dict)
+
+    def point(self, mu: float, omega: float, springs=None):
+        return self.brake.system.point(mu, omega, springs)
+
+
+@dataclass(frozen=True)
+class OperatingResult:
+    """The modes in the band at one operating point, with their participation."""
+
+    spectrum: Spectrum
+    participation: tuple[ModeParticipation, ...]
+
+    def to_dict(self) -> dict:
+        s = self.spectrum
+        p = s.point
+        return {
+            "friction_coefficient": p.mu,
+            "omega_rad_s": p.omega,
+            "springs": dict(p.springs),
+            "modes": [
+                {
+                    "frequency_hz": float(s.frequency_hz[i]),
+                    "sigma_per_s": float(s.sigma[i]),
+                    "noise_index": float(s.noise_index[i]),
+                    "unstable": bool(s.unstable_mask()[i]),
+                    **self.participation[i].to_dict(),
+                }
+                for i in range(len(s))
+            ],
+        }
+
+
+def _stationary_from_config(cfg: dict, progress=None):
+    st = cfg["stationary"]
+    if st["model"] == "import":
+        from .stationary.importing import load_stationary
+
+        model = load_stationary(st["table"], cfg.get("_base_dir", "."))
+    else:
+        from .stationary.brake import reference_brake
+        from .stationary.model import Damping
+
+        model = reference_brake(
+            mesh=st["mesh"], pad_modulus=st["pad_modulus"], friction_layer_factor=st["friction_layer_factor"],
+            pad_anisotropy=st["pad_anisotropy"], damping=Damping("modal", cfg["analysis"]["stationary_damping_ratio"]),
+        )
+    ratio = cfg["analysis"]["stationary_damping_ratio"]
+    if model.damping.kind == "modal" and model.damping.ratio != ratio:
+        model = dataclasses.replace(model, damping=dataclasses.replace(model.damping, ratio=ratio))
+    springs = cfg.get("springs", {})
+    for name in springs:
+        if name not in model.spring_names:
+            where = cfg.get("_path", "configuration")
+            raise ConfigError(f"{where}: [springs] unknown stiffness '{name}'{nearest(name, model.spring_names)}")
+    if springs:
+        model = model.with_springs(**springs)
+    return model
+
+
+def build_model(cfg: dict, *, projected: bool | None = None, progress=None) -> AnalysisModel:
+    """Build the :class:`AnalysisModel` described by a validated configuration.
+
+    Parameters
+    ----------
+    cfg : dict
+        From :func:`squeal.config.load_config` (or :func:`~squeal.config.default_config`).
+    projected : bool, optional
+        Build the subspace fast path (default: when ``[analysis] solver = "projected"``).
+    progress : callable, optional
+        ``progress(step_name)`` before each step.
+    """
+    info = {}
+    say = progress or (lambda name: None)
+    t0 = time.perf_counter()
+    say("stationary model")
+    full = _stationary_from_config(cfg)
+    info["stationary_dofs"] = full.n
+    info["seconds_stationary"] = time.perf_counter() - t0
+    mask = None
+    if cfg["contact"]["static"] and cfg["stationary"]["model"] == "reference":
+        say("static contact")
+        t = time.perf_counter()
+        from .stationary.contact import static_contact
+
+        contact = static_contact(full, line_pressure=cfg["contact"]["line_pressure_pa"],
+                                 mu=cfg["analysis"]["friction_coefficient"][0])
+        mask = contact.in_contact
+        info["contact_nodes_total"] = int(mask.size)
+        info["contact_nodes_active"] = int(mask.sum())
+        info["contact_area_m2"] = float(contact.area)
+        info["seconds_contact"] = time.perf_counter() - t
+    band_lo, band_hi = cfg["analysis"]["band_hz"]
+    stationary = full
+    if cfg["reduction"]["enabled"]:
+        say("Craig-Bampton reduction")
+        from .stationary.reduction import craig_bampton
+
+        t = time.perf_counter()
+        cut = cfg["reduction"]["cutoff_hz"] or None
+        red = craig_bampton(full, cutoff_hz=cut, band_top_hz=band_hi)
+        stationary = red.model
+        info["reduced_dofs"] = stationary.n
+        info["fixed_interface_modes"] = red.n_modes
+        info["seconds_reduction"] = time.perf_counter() - t
+    say("disc modes")
+    plate = plate_from_config(cfg)
+    d = cfg["disc"]
+    disc = plate.modes(nodal_circles=d["nodal_circles"], max_nodal_diameters=d["max_nodal_diameters"])
+    say("assembly of Eq. 24")
+    t = time.perf_counter()
+    from .stationary.damping import damping_matrix
+
+    C = damping_matrix(stationary)
+    brake = couple(stationary, disc, damping=C, contact_mask=mask)
+    info["coupled_dofs"] = brake.n
+    info["disc_modes"] = len(disc)
+    info["seconds_assembly"] = time.perf_counter() - t
+    use_proj = cfg["analysis"]["solver"] == "projected" if projected is None else projected
+    proj = None
+    if use_proj:
+        say("projection basis")
+        t = time.perf_counter()
+        cut = cfg["analysis"]["projection_cutoff_hz"] or 2.0 * band_hi
+        proj = project_modes(brake.system, cutoff_hz=cut)
+        info["projected_dofs"] = proj.basis.shape[1]
+        info["seconds_projection"] = time.perf_counter() - t
+    info["seconds_total"] = time.perf_counter() - t0
+    return AnalysisModel(brake, proj, EnergyPartition(brake), info)
+
+
+def solve_point(model: AnalysisModel, point, band_hz=(0.0, np.inf), *, solver=solve_standard,
+                use_projection: bool | None = None) -> OperatingResult:
+    """Spectrum in *band_hz* at *point* with the participation of every mode."""
+    use = model.projected is not None if use_projection is None else use_projection
+    if use:
+        s = model.projected.solve(point, solver)
+    else:
+        s = spectrum(model.brake.system.at(point), solver, point=point)
+    s = s.band(*band_hz)
+    springs = dict(point.springs)
+    parts = tuple(model.partition(s.eigenvalues[i], s.vectors[:, i], springs) for i in range(len(s)))
+    return OperatingResult(s, parts)
+
+
+def table4_bands() -> list[dict]:
+    """Table IV of the paper (experimental squeal bands, kHz, and levels, dB), shipped with the package."""
+    text = resources.files("squeal").joinpath("data/paper_table4_squeal.csv").read_text(encoding="utf-8")
+    rows = [r for r in csv.DictReader(line for line in text.splitlines() if not line.startswith("#"))]
+    return [{"low_hz": 1e3 * float(r["band_low_khz"]), "high_hz": 1e3 * float(r["band_high_khz"]),
+             "level_db": float(r["highest_noise_level_db"])} for r in rows]
+
+
+def compare_table4(unstable_hz, shift_hz: float = 200.0, tolerance_hz: float = 100.0) -> list[dict]:
+    """Band by band: the nearest predicted unstable frequency to each Table IV band shifted by *shift_hz*.
+
+    A band counts as hit when an unstable frequency lies within the shifted band widened by
+    *tolerance_hz* on both sides (the paper reads its figures to about 0.1 kHz).
+    """
+    f = np.asarray(sorted(unstable_hz), dtype=float)
+    out = []
+    for b in table4_bands():
+        lo, hi = b["low_hz"] + shift_hz, b["high_hz"] + shift_hz
+        if f.size:
+            dist = np.where(f < lo, lo - f, np.where(f > hi, f - hi, 0.0))
+            i = int(np.argmin(dist))
+            nearest_f, d = float(f[i]), float(dist[i])
+        else:
+            nearest_f, d = float("nan"), float("inf")
+        out.append({**b, "target_low_hz": lo, "target_high_hz": hi, "nearest_unstable_hz": nearest_f,
+                    "distance_hz": d, "hit": d <= tolerance_hz})
+    return out
