@@ -77,20 +77,23 @@ class OperatingResult:
         }
 
 
-def _stationary_from_config(cfg: dict, progress=None):
+def _stationary_from_config(cfg: dict):
+    """(model, reference-brake wrapper or None)."""
     st = cfg["stationary"]
+    wrapper = None
     if st["model"] == "import":
         from .stationary.importing import load_stationary
 
         model = load_stationary(st["table"], cfg.get("_base_dir", "."))
     else:
-        from .stationary.brake import reference_brake
+        from .stationary.brake import build_reference_brake
         from .stationary.model import Damping
 
-        model = reference_brake(
-            mesh=st["mesh"], pad_modulus=st["pad_modulus"], friction_layer_factor=st["friction_layer_factor"],
-            pad_anisotropy=st["pad_anisotropy"], damping=Damping("modal", cfg["analysis"]["stationary_damping_ratio"]),
+        wrapper = build_reference_brake(
+            st["mesh"], st["pad_modulus"], st["friction_layer_factor"], dict(cfg.get("springs", {})) or None,
+            Damping("modal", cfg["analysis"]["stationary_damping_ratio"]), pad_anisotropy=st["pad_anisotropy"],
         )
+        model = wrapper.model
     ratio = cfg["analysis"]["stationary_damping_ratio"]
     if model.damping.kind == "modal" and model.damping.ratio != ratio:
         model = dataclasses.replace(model, damping=dataclasses.replace(model.damping, ratio=ratio))
@@ -101,7 +104,7 @@ def _stationary_from_config(cfg: dict, progress=None):
             raise ConfigError(f"{where}: [springs] unknown stiffness '{name}'{nearest(name, model.spring_names)}")
     if springs:
         model = model.with_springs(**springs)
-    return model
+    return model, wrapper
 
 
 def build_model(cfg: dict, *, projected: bool | None = None, progress=None) -> AnalysisModel:
@@ -120,22 +123,25 @@ def build_model(cfg: dict, *, projected: bool | None = None, progress=None) -> A
     say = progress or (lambda name: None)
     t0 = time.perf_counter()
     say("stationary model")
-    full = _stationary_from_config(cfg)
+    full, wrapper = _stationary_from_config(cfg)
     info["stationary_dofs"] = full.n
     info["seconds_stationary"] = time.perf_counter() - t0
     mask = None
-    if cfg["contact"]["static"] and cfg["stationary"]["model"] == "reference":
+    if cfg["contact"]["static"] and wrapper is not None:
         say("static contact")
         t = time.perf_counter()
         from .stationary.contact import static_contact
 
-        contact = static_contact(full, line_pressure=cfg["contact"]["line_pressure_pa"],
-                                 mu=cfg["analysis"]["friction_coefficient"][0])
+        contact = static_contact(wrapper, cfg["contact"]["line_pressure_pa"], mu=cfg["analysis"]["friction_coefficient"][0],
+                                 omega=cfg["analysis"]["disc_speeds"][0])
         mask = contact.in_contact
         info["contact_nodes_total"] = int(mask.size)
         info["contact_nodes_active"] = int(mask.sum())
-        info["contact_area_m2"] = float(contact.area)
+        info["contact_area_m2"] = float(contact.contact_area)
         info["seconds_contact"] = time.perf_counter() - t
+        # nodes that lifted off are ordinary DOFs from here on (interior of the reduction)
+        full = dataclasses.replace(full, contacts=full.contacts.subset(mask))
+        mask = None
     band_lo, band_hi = cfg["analysis"]["band_hz"]
     stationary = full
     if cfg["reduction"]["enabled"]:

@@ -204,39 +204,69 @@ class AnnularPlate:
             elements,
             count=count + 2,
         )
+        quasi = False
         if rigid:
             lam = lam[1:]
-        lam = np.clip(lam[: count + 1], 0.0, None)
-        fe_beta = self.beta(np.sqrt(lam))
+        elif n in (0, 1) and np.isfinite(self.edge.translational_stiffness) and np.isfinite(self.edge.rotational_stiffness):
+            # Soft springs: the lowest mode is the rigid-body shape on the springs. Its Rayleigh
+            # quotient is exact to first order in k / (plate stiffness); below a ratio of 1e-6
+            # to the first elastic mode it is accurate to ~1e-6, where the Bessel determinant
+            # (entries of order (beta b)^8 ~ 1e-12 apart) no longer resolves the root.
+            lam_r = self._quasi_rigid_lambda(n)
+            if lam_r < 1e-6 * lam[1]:
+                quasi = True
+                lam = lam[1:]
+        lam = lam[: count + 1]
+        # beta of the estimates; a (rounding-level) negative estimate of a near-rigid mode
+        # maps to a small positive beta, never to zero
+        fe_beta = self.beta(np.sqrt(np.abs(lam)))
+        floor = 1e-6 / self.outer_radius
+        fe_beta = np.maximum(fe_beta, floor)
         betas = []
-        for j in range(count - (1 if rigid else 0)):
-            upper = fe_beta[j] * (1.0 + 1e-9)
-            lower_limit = 0.5 * (fe_beta[j - 1] + fe_beta[j]) if j > 0 else 0.5 * fe_beta[j]
-            betas.append(self._bracketed_root(n, upper, lower_limit, j))
-        flags = [True] + [False] * len(betas) if rigid else [False] * len(betas)
-        values = [0.0] + betas if rigid else betas
+        for j in range(count - (1 if (rigid or quasi) else 0)):
+            low = 0.5 * (fe_beta[j - 1] + fe_beta[j]) if j > 0 else 0.0
+            high = 0.5 * (fe_beta[j] + fe_beta[j + 1]) if j + 1 < fe_beta.size else 1.5 * fe_beta[j]
+            betas.append(self._bracketed_root(n, fe_beta[j], low, high, j))
+        if rigid or quasi:
+            betas = betas[: count - 1]
+        flags = [True] + [False] * len(betas) if (rigid or quasi) else [False] * len(betas)
+        first = [float(self.beta(math.sqrt(lam_r)))] if quasi else [0.0]
+        values = first + betas if (rigid or quasi) else betas
         return np.array(values), np.array(flags)
 
-    def _bracketed_root(self, n: int, upper: float, lower_limit: float, j: int) -> float:
+    def _quasi_rigid_lambda(self, n: int) -> float:
+        """omega^2 of the rigid shape (1 for n = 0, r for n = 1) on the edge springs (Rayleigh quotient)."""
+        a, b = self.inner_radius, self.outer_radius
+        kw, kp = self.edge.translational_stiffness, self.edge.rotational_stiffness
+        if n == 0:
+            return kw * a / (self.mass_per_area * (b**2 - a**2) / 2)
+        return (kw * a**3 + kp * a) / (self.mass_per_area * (b**4 - a**4) / 4)
+
+    def _bracketed_root(self, n: int, estimate: float, low: float, high: float, j: int) -> float:
+        """The root of the frequency determinant nearest the FE *estimate*, within (low, high).
+
+        The estimate is a Rayleigh-Ritz upper bound up to rounding, so the window grows from a
+        narrow one around it, mostly downwards, until the determinant changes sign; it never
+        passes the midpoints to the neighbouring estimates, so each root is found once.
+        """
         f = lambda x: self.frequency_determinant(n, x)  # noqa: E731
-        f_up = f(upper)
-        width = 1e-6 * upper
-        # The FE value is an upper bound; walk down until the determinant changes sign.
+        xtol = max(1e-14 * estimate, 1e-300)
+        width = 1e-7 * estimate
+        tiny = 1e-9 * estimate
         while True:
-            lower = max(upper - width, lower_limit)
-            f_lo = f(lower)
+            lo = max(estimate - width, low + tiny)
+            hi = min(estimate + 0.1 * width + tiny, high - tiny)
+            f_lo, f_hi = f(lo), f(hi)
             if f_lo == 0.0:
-                return lower
-            if np.sign(f_lo) != np.sign(f_up):
-                return scipy.optimize.brentq(f, lower, upper, xtol=1e-14 * upper, rtol=1e-15, maxiter=200)
-            if lower <= lower_limit:
-                # Not below the FE bound: look slightly above it (rounding of the FE solve).
-                hi = upper * (1 + 1e-4)
-                if np.sign(f(hi)) != np.sign(f_up):
-                    return scipy.optimize.brentq(f, upper, hi, xtol=1e-14 * upper, rtol=1e-15, maxiter=200)
+                return lo
+            if f_hi == 0.0:
+                return hi
+            if np.sign(f_lo) != np.sign(f_hi):
+                return scipy.optimize.brentq(f, lo, hi, xtol=xtol, rtol=1e-15, maxiter=200)
+            if lo <= low + tiny and hi >= high - tiny:
                 raise ParameterError(
                     f"no root of the frequency determinant found for n = {n}, mode {j} near "
-                    f"{self.omega(upper) / (2 * math.pi):.6g} Hz (edge {self.edge.describe()})"
+                    f"{self.omega(estimate) / (2 * math.pi):.6g} Hz (edge {self.edge.describe()})"
                 )
             width *= 8.0
 
@@ -257,12 +287,13 @@ class AnnularPlate:
         L = int(max_nodal_diameters)
         if L < 0:
             raise ParameterError(f"max_nodal_diameters must be >= 0 but found {max_nodal_diameters}")
-        k_out, l_out, beta_out, coef_out = [], [], [], []
+        k_out, l_out, beta_out, coef_out, rigid_out = [], [], [], [], []
         for n in range(L + 1):
             betas, rigid = self._roots(n, ks[-1] + 1)
             for k in ks:
                 coef = self._coefficients(n, betas[k], rigid[k])
                 for l in ((0,) if n == 0 else (-n, n)):
+                    rigid_out.append(bool(rigid[k]))
                     k_out.append(k)
                     l_out.append(l)
                     beta_out.append(betas[k])
@@ -273,6 +304,7 @@ class AnnularPlate:
             l=np.array(l_out, dtype=int),
             beta=np.array(beta_out),
             coefficients=np.array(coef_out),
+            rigid_shape=np.array(rigid_out, dtype=bool),
         )
 
     def _coefficients(self, n: int, beta: float, rigid: bool) -> np.ndarray:
@@ -308,10 +340,14 @@ class PlateModes:
     k, l : ndarray of int
         Nodal circles and signed nodal diameters of each mode.
     beta : ndarray
-        Wave numbers (1/m); 0 marks a rigid-body mode.
+        Wave numbers (1/m); 0 for a rigid-body mode of a free edge.
     coefficients : ndarray, shape (n_modes, 4)
         Coefficients of the scaled J, Y, I, K basis (for a rigid-body mode: the coefficient of
         the exact shape 1 for l = 0 or r for |l| = 1 in column 0).
+    rigid_shape : ndarray of bool, optional
+        Modes whose shape is the rigid-body shape: exactly (free edge, beta = 0) or to first
+        order in the edge stiffness (springs so soft that the mode sits below 1e-6 of the first
+        elastic one; beta from the Rayleigh quotient). Default: beta == 0.
     """
 
     plate: AnnularPlate
@@ -319,6 +355,7 @@ class PlateModes:
     l: np.ndarray
     beta: np.ndarray
     coefficients: np.ndarray
+    rigid_shape: np.ndarray | None = None
 
     def __post_init__(self):
         n = len(self.k)
@@ -348,7 +385,12 @@ class PlateModes:
 
     @property
     def rigid(self) -> np.ndarray:
+        """Rigid-body modes at exactly 0 Hz (free edge)."""
         return self.beta == 0.0
+
+    @property
+    def _shape_is_rigid(self) -> np.ndarray:
+        return self.rigid if self.rigid_shape is None else self.rigid_shape
 
     def labels(self) -> list[str]:
         """'(k,l)' strings, e.g. '(0,-3)'."""
@@ -365,7 +407,7 @@ class PlateModes:
         out = np.empty((len(self), r.size))
         for i in range(len(self)):
             out[i] = _radial(
-                abs(int(self.l[i])), self.beta[i], bool(self.rigid[i]), self.coefficients[i], r, derivative,
+                abs(int(self.l[i])), self.beta[i], bool(self._shape_is_rigid[i]), self.coefficients[i], r, derivative,
                 p.inner_radius, p.outer_radius,
             )
         return out
@@ -399,7 +441,8 @@ class PlateModes:
     def select(self, mask) -> "PlateModes":
         """The subset of modes where *mask* is true (a boolean array or index array)."""
         idx = np.arange(len(self))[mask]
-        return dataclasses.replace(self, k=self.k[idx], l=self.l[idx], beta=self.beta[idx], coefficients=self.coefficients[idx])
+        return dataclasses.replace(self, k=self.k[idx], l=self.l[idx], beta=self.beta[idx], coefficients=self.coefficients[idx],
+                                   rigid_shape=self._shape_is_rigid[idx])
 
 
 # ---------------------------------------------------------------------- Bessel basis

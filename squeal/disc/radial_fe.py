@@ -106,5 +106,11 @@ def radial_fe_eigenvalues(
             K[dof, dof] += k * a
     K = K[np.ix_(keep, keep)]
     M = M[np.ix_(keep, keep)]
-    subset = None if count is None else [0, min(count, K.shape[0]) - 1]
-    return scipy.linalg.eigh(K, M, eigvals_only=True, subset_by_index=subset)
+    # Shift-inverted: theta = 1 / (lambda + s) from eigh(M, K + s M). Stiff edge springs make
+    # the largest lambda huge, and a direct eigh(K, M) then loses the small ones to rounding
+    # (absolute error ~ eps lambda_max); here the error is ~ eps (lambda + s)^2 / s, i.e.
+    # relative eps for the modes near s. s is the plate's own scale D / (rho h b^4).
+    shift = flexural_rigidity / (mass_per_area * b**4)
+    theta = scipy.linalg.eigh(M, K + shift * M, eigvals_only=True)
+    lam = np.sort(1.0 / theta[::-1] - shift)
+    return lam if count is None else lam[:count]
