@@ -150,6 +150,80 @@ def _cmd_analyze(args) -> int:
     return 0
 
 
+def _parse_values(text: str) -> np.ndarray:
+    """'a:b:n' (n points from a to b) or 'v1,v2,...'."""
+    from .errors import ParameterError
+
+    try:
+        if ":" in text:
+            a, b, n = text.split(":")
+            vals = np.linspace(float(a), float(b), int(n))
+        else:
+            vals = np.array([float(v) for v in text.split(",")])
+    except ValueError:
+        raise ParameterError(f"--values '{text}' is not 'start:stop:count' or a comma-separated list") from None
+    if vals.size == 0 or not np.all(np.isfinite(vals)):
+        raise ParameterError(f"--values '{text}' gives no finite values")
+    return vals
+
+
+def _cmd_sweep(args) -> int:
+    from pathlib import Path
+
+    from .analysis import build_model
+    from .plots import plot_sweep
+    from .progress import Progress
+    from .sweep import sweep
+
+    cfg = _load(args)
+    values = _parse_values(args.values)
+    say = _say(args.quiet)
+    model = build_model(cfg, projected=not args.full, progress=say)
+    system = model.brake.system if args.full else model.projected.system
+    if args.param not in ("mu", "omega"):
+        system.point(0.0, 0.0, {args.param: 1.0})  # unknown stiffness: refused with the nearest name
+    a = cfg["analysis"]
+    mu = a["friction_coefficient"][0] if args.mu is None else args.mu
+    omega = a["disc_speeds"][-1] if args.omega is None else args.omega
+    say(f"sweep of {args.param} over {values.size} points")
+    bar = Progress(values.size, "sweep")
+    sw = sweep(system, args.param, values, mu=mu, omega=omega, band_hz=tuple(a["band_hz"]), progress=bar)
+    bar.close()
+    out = Path(args.out)
+    stem = f"sweep_{args.param}"
+    sw.write_csv(out / f"{stem}.csv")
+    sw.write_json(out / f"{stem}.json")
+    unit = {"mu": "", "omega": "rad/s"}.get(args.param, "N/m")
+    plot_sweep(sw, out / f"{stem}.png", unit=unit, band_hz=tuple(a["band_hz"]))
+    unstable = np.nanmax(sw.sigma, axis=1) > 0
+    print(f"{sw.eigenvalues.shape[0]} tracked modes, {int(unstable.sum())} unstable somewhere in the sweep")
+    for t in np.flatnonzero(unstable):
+        k = int(np.nanargmax(sw.sigma[t]))
+        first = int(np.flatnonzero(sw.sigma[t] > 0)[0])
+        print(f"  track {t}: unstable from {args.param} = {values[first]:.4g}; max sigma {sw.sigma[t, k]:.4g} 1/s "
+              f"at {sw.frequency_hz[t, k]:.1f} Hz ({args.param} = {values[k]:.4g})")
+    print(f"wrote {out / (stem + '.csv')}, {out / (stem + '.json')}, {out / (stem + '.png')}")
+    return 0
+
+
+def _cmd_bench(args) -> int:
+    from . import bench_suite  # noqa: F401
+    from .bench import BENCHMARKS, run
+    from .errors import ParameterError, nearest
+
+    names = args.names or ["all"]
+    for n in names:
+        if n != "all" and n not in BENCHMARKS:
+            raise ParameterError(f"unknown benchmark '{n}'{nearest(n, BENCHMARKS)}; valid: {sorted(BENCHMARKS)}")
+    report = run(names)
+    if args.json:
+        from .io import write_json
+
+        write_json(args.json, report.results)
+    print(f"\n{len(report.failed)} target(s) missed" + (f": {', '.join(report.failed)}" if report.failed else ""))
+    return 0
+
+
 def _plate_dict(plate) -> dict:
     return {
         "inner_radius_m": plate.inner_radius,
@@ -193,6 +267,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--solver", choices=("full", "projected"), help="override [analysis] solver")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(func=_cmd_analyze)
+
+    p = sub.add_parser("sweep", help="sweep mu, Omega or a stiffness with mode tracking; CSV, JSON and PNG")
+    p.add_argument("config", nargs="?", help="TOML configuration (default: as for analyze)")
+    p.add_argument("--param", default="mu", help="mu, omega or a stiffness name (default mu)")
+    p.add_argument("--values", default="0:1:101", help="start:stop:count or v1,v2,... (default 0:1:101)")
+    p.add_argument("--mu", type=float, help="fixed mu when sweeping something else")
+    p.add_argument("--omega", type=float, help="fixed Omega (rad/s) when sweeping something else")
+    p.add_argument("--full", action="store_true", help="full solve at every point instead of the projected fast path")
+    p.add_argument("--out", default="squeal-out", help="output folder")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=_cmd_sweep)
+
+    p = sub.add_parser("bench", help="benchmarks: speed and memory as ratios against baselines, with the machine")
+    p.add_argument("names", nargs="*", help="eigen, stationary, ... or all (default)")
+    p.add_argument("--json", metavar="FILE", help="write the results as JSON")
+    p.set_defaults(func=_cmd_bench)
     return parser
 
 

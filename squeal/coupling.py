@@ -94,6 +94,10 @@ class CoupledBrake:
     mu_profile : ndarray
         Relative friction coefficient per active contact (mu_i = mu * profile_i).
     real : bool
+    disc : disc modes
+        The disc model used (e.g. :class:`~squeal.disc.PlateModes`).
+    damping : matrix
+        The stationary damping matrix C used (N s/m).
     """
 
     system: ParametricSystem
@@ -107,6 +111,8 @@ class CoupledBrake:
     contact_mask: np.ndarray
     mu_profile: np.ndarray
     real: bool
+    disc: object = None
+    damping: object = None
 
     @property
     def n(self) -> int:
@@ -246,4 +252,5 @@ def couple(
             kind = "" if disc.l[m] == 0 else ("c" if np.isrealobj(col[m]) or abs(col[m].imag) < 1e-12 else "s")
             labels_real[2 * j + i] = f"disc:({disc.k[m]},{abs(int(disc.l[m]))}){kind}"
         system = ParametricSystem(tuple(labels_real), system.M, system.C, system.K, system.springs)
-    return CoupledBrake(system, T, Q, sy, np.asarray(disc.k), np.asarray(disc.l, dtype=int), omega, stationary, mask, profile, real)
+    return CoupledBrake(system, T, Q, sy, np.asarray(disc.k), np.asarray(disc.l, dtype=int), omega, stationary, mask, profile,
+                        real, disc, C)
