@@ -206,6 +206,57 @@ def _cmd_sweep(args) -> int:
     return 0
 
 
+def _cmd_tune(args) -> int:
+    from pathlib import Path
+
+    from .analysis import build_model, table4_bands
+    from .brake_tuning import TABLE3_SPRINGS, BandTarget, tune_springs
+    from .eigen import spectrum
+    from .io import atomic_write, write_json
+    from .progress import Progress
+
+    cfg = _load(args)
+    say = _say(args.quiet)
+    model = build_model(cfg, projected=True, progress=say)
+    values = model.brake.system.spring_values
+    defaults = {n: values[n] for n in TABLE3_SPRINGS if n in values and values[n] > 0}
+    mu = cfg["analysis"]["friction_coefficient"][0]
+    omega = min(cfg["analysis"]["disc_speeds"], key=abs)
+    targets = [BandTarget(b["low_hz"] + args.shift, b["high_hz"] + args.shift, f"{b['level_db']:g} dB") for b in table4_bands()]
+
+    def fast(springs):
+        s = model.projected.solve(model.point(mu, omega, springs)).band(500, 8000)
+        return s.frequency_hz[s.unstable_mask()]
+
+    def full(springs):
+        s = spectrum(model.brake.system.at(model.point(mu, omega, springs))).band(500, 8000)
+        return s.frequency_hz[s.unstable_mask()]
+
+    say(f"tuning {len(defaults)} stiffnesses over {args.samples} samples (mu = {mu:g}, Omega = {omega:g} rad/s)")
+    bar = Progress(args.samples, "tune")
+    res = tune_springs(fast, defaults, targets, samples=args.samples, seed=args.seed, verify=full, progress=bar)
+    bar.close()
+    print(f"targets: Table IV bands + {args.shift:g} Hz; cost {res.default_cost:.2f} at the defaults -> {res.cost:.2f} "
+          f"after {res.evaluations} evaluations (full solve at the end points)")
+    print(f"{'band_hz':>13} {'default: nearest':>17} {'tuned: nearest':>15}  result")
+    for b0, b1 in zip(res.default_bands, res.bands):
+        lo, hi = b1["band"]
+        n0 = "-" if b0["nearest_unstable_hz"] is None else f"{b0['nearest_unstable_hz']:.0f}"
+        n1 = "-" if b1["nearest_unstable_hz"] is None else f"{b1['nearest_unstable_hz']:.0f}"
+        print(f"{lo:>6.0f}-{hi:<6.0f} {n0:>17} {n1:>15}  {'hit' if b1['hit'] else 'miss by %.0f Hz' % b1['distance_hz']}")
+    print("tuned stiffnesses:")
+    for n, v in res.springs.items():
+        print(f"  {n:<26} {v:.4g}  (default {defaults[n]:.4g})")
+    out = Path(args.out)
+    write_json(out / "tuned.json", {"springs": res.springs, "defaults": defaults, "bands": res.bands,
+                                    "default_bands": res.default_bands, "unstable_hz": res.unstable_hz,
+                                    "mu": mu, "omega_rad_s": omega, "cost": res.cost, "default_cost": res.default_cost})
+    text = "[springs]\n" + "".join(f"{n} = {v:.6g}\n" for n, v in res.springs.items())
+    atomic_write(out / "tuned_springs.toml", lambda tmp: Path(tmp).write_text(text))
+    print(f"wrote {out / 'tuned.json'} and {out / 'tuned_springs.toml'} (a [springs] table for a configuration)")
+    return 0
+
+
 def _cmd_bench(args) -> int:
     from . import bench_suite  # noqa: F401
     from .bench import BENCHMARKS, run
@@ -278,6 +329,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="squeal-out", help="output folder")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=_cmd_sweep)
+
+    p = sub.add_parser("tune", help="tune the Table III stiffnesses so unstable modes fall in the Table IV bands + 200 Hz")
+    p.add_argument("config", nargs="?")
+    p.add_argument("--samples", type=int, default=256, help="quasi-random candidates (default 256)")
+    p.add_argument("--shift", type=float, default=200.0, help="Hz added to the experimental bands (default 200)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", default="squeal-out")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=_cmd_tune)
 
     p = sub.add_parser("bench", help="benchmarks: speed and memory as ratios against baselines, with the machine")
     p.add_argument("names", nargs="*", help="eigen, stationary, ... or all (default)")
