@@ -172,3 +172,20 @@ def test_bad_inputs_are_refused(coarse):
         contact.solve_contact(m, np.zeros(m.n), mu=-0.1)
     with pytest.raises(ParameterError):
         contact.static_contact(coarse, line_pressure=0.0)
+
+
+def test_brake_contact_face_density_is_a_parameter(coarse, brake_result):
+    """The coarse brake has 4 x 8 contact nodes per pad; another pad division changes the contact
+    set only and the force balance still holds."""
+    m = coarse.model
+    assert len(m.contacts) == 64
+    assert m.contacts.pad.count("pad_inboard") == m.contacts.pad.count("pad_outboard") == 32
+    assert 0 < brake_result.in_contact.sum() < 64
+    other = brake.build_reference_brake("coarse", pad_divisions=(2, 4))
+    assert len(other.model.contacts) == 2 * 3 * 5
+    assert other.model.n < m.n
+    r = contact.static_contact(other, line_pressure=2e6, mu=0.4, omega=6.2)
+    F = 2e6 * other.piston_area
+    for pad in ("pad_inboard", "pad_outboard"):
+        assert r.pad_force(pad) == pytest.approx(F, rel=1e-8)
+    assert r.nominal_area == pytest.approx(brake_result.nominal_area, rel=2e-2)

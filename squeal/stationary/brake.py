@@ -38,9 +38,14 @@ carrier bracket        two arms theta +-(36..50): base r 72..149, z -36..-16 wit
                        nodes are fixed and their DOFs eliminated.
 =====================  ================================================================
 
-The bore walls, the pin surfaces and the back-plate faces are meshed conformingly (O-grids
-around the piston and the pins), so every interface below joins coincident node pairs of two
-separate solids.
+Two plan grids are extruded along z. The calliper, piston, carrier and pins share one (O-grids
+around the piston and the pins), so the bore walls, the piston bottom and the pin surfaces join
+coincident nodes of the two solids. The pads with their back plates have their own structured
+(r, theta) grid with ``pad_divisions = (n_r, n_theta)`` elements across the friction face (the
+ears beyond +-30 deg at the same angular spacing): the contact-face density is a parameter of its
+own, independent of the element size elsewhere. Their faces towards the piston rim, the fingers
+and the abutments therefore do not match the other solids' nodes; the averaged interface springs
+below do not need matching nodes.
 
 Materials
 ---------
@@ -58,29 +63,67 @@ for friction layer"), optionally times a per-element factor from the static cont
 
 Parametric terms (``K = K0 + sum_j k_j K_j``)
 ----------------------------------------------
-Each interface is a set of distributed zero-length springs between coincident node pairs,
-weighted by the consistent nodal area of the interface face and normalised so that the
-weights of one patch sum to 1: the value is the *total* stiffness of one interface (one pad's
-ear, one pin, ...). Each unit matrix is ``sum_p w_p (e_a - e_b)(e_a - e_b)^T`` per direction
-(symmetric positive semi-definite).
+Each interface spring ties the **area-averaged motion** of the two faces of each of its patches
+(RBE3-like), not node pairs. For a patch with faces a and b the relative displacement field
+``Delta = u_a - u_b`` (the spring's directions only, cylindrical components treated as Cartesian
+in the patch frame: a patch spans a few degrees) is projected, in the area-weighted L2 sense, on
+the rigid-body fields of the patch restricted to those directions (translation; rotations about
+the patch centroid, i.e. the first moments); the spring energy is ``k_j |P Delta|^2``. With
+orthonormal coordinates ``g_k . u`` of that projection (``g_k`` holds the consistent area and
+first-moment weights of face a minus those of face b, each integrated by 2x2 Gauss points; where
+the meshes do not match, face b's weights are its shape functions at face a's points: a mortar
+projection) the unit matrix is ``K_j = sum_k g_k g_k^T``. For a rigid relative motion of the two
+faces this is exactly the energy of uniformly distributed springs of total stiffness k_j, and it
+does not depend on the meshes; the faces' own deformation is not restrained. The value is still
+the *total* stiffness of one interface (one pad's ear, one pin, both fingers together; a patch
+split into sub-patches shares it by area), and ``K_j`` is symmetric positive semi-definite of
+small rank, so a reduction can use its range (:func:`low_rank_factor`, :func:`spring_factor`,
+``ReferenceBrake.spring_factors``) instead of all patch DOFs.
 
-=============================  =========  ==========================================================
-name                           default    connects (directions in the local cylindrical frame)
-=============================  =========  ==========================================================
-``brake_fluid``                1e8 N/m    piston bottom to the bore bottom of the housing, z
-``piston_seal_lateral``        5e7 N/m    piston wall to the bore wall, z -36..-23, r and theta
-``piston_backplate_z``         1e9 N/m    piston rim to the inboard back plate, z
-``piston_backplate_theta``     1e7 N/m    same faces, theta
-``fingers_backplate_z``        1e9 N/m    calliper fingers to the outboard back plate, z
-``fingers_backplate_theta``    1e7 N/m    same faces, theta
-``trailing_abutment_theta``    1e8 N/m    each back plate's trailing ear (theta = +36) to the carrier, theta
-``leading_abutment_theta``     1e7 N/m    each back plate's leading ear (theta = -36) to the carrier, theta
-``leading_abutment_r``         1e7 N/m    same faces, r
-``guide_pin_z``                1e7 N/m    each guide pin to its carrier bore, z
-``guide_pin_lateral``          1e8 N/m    same faces, r and theta
-``friction_layer_factor``      1.0 (1)    the friction-layer elements: value = the modulus factor,
-                                          matrix = their stiffness at factor 1
-=============================  =========  ==========================================================
+=============================  =========  ====  =====================================================
+name                           default    rank  connects (directions in the local cylindrical frame)
+=============================  =========  ====  =====================================================
+``brake_fluid``                1e8 N/m       3  piston bottom to the bore bottom of the housing, z
+``piston_seal_lateral``        5e7 N/m       5  piston wall to the bore wall, z -36..-23, r and theta
+``piston_backplate_z``         1e9 N/m      12  piston rim (4 quadrants) to the inboard back plate, z
+``piston_backplate_theta``     1e7 N/m       8  same faces, theta
+``fingers_backplate_z``        1e9 N/m      12  calliper fingers (2 x 2 halves) to the outboard back plate, z
+``fingers_backplate_theta``    1e7 N/m       8  same faces, theta
+``trailing_abutment_theta``    1e8 N/m       6  each back plate's trailing ear (theta = +36) to the carrier, theta
+``leading_abutment_theta``     1e7 N/m       6  each back plate's leading ear (theta = -36) to the carrier, theta
+``leading_abutment_r``         1e7 N/m       4  same faces, r
+``guide_pin_z``                1e7 N/m       6  each guide pin to its carrier bore, z
+``guide_pin_lateral``          1e8 N/m      10  same faces, r and theta
+``friction_layer_factor``      1.0 (1)       -  the friction-layer elements: value = the modulus factor,
+                                                matrix = their stiffness at factor 1 (not low rank)
+=============================  =========  ====  =====================================================
+
+The rank of a patch is the number of independent rigid fields in its directions: 3 for a normal
+direction on a flat face (translation, two tilts), 2 for one in-plane direction on a flat face
+(translation, in-plane rotation), 3 for theta and 2 for r on the abutment faces theta = const,
+3 for z and 5 for r and theta on a cylinder (two translations, spin, two tilts). The ranks do not
+depend on the mesh.
+
+Why rigid fields and these sub-patches: with translations alone (even with the sub-patches
+below) the piston spinning on the inboard back plate and the calliper rocking on the fingers
+are held only through the small angles the patches span (the coarse brake's first modes drop
+to 52 and 87 Hz), and the tilt stiffness of every patch is lost. With the rigid fields, every
+patch restrains the relative rigid-body motion of its faces exactly as distributed springs of
+the same total stiffness would. The brake fluid keeps its tilt terms as well (a pure volume coupling, rank 1, would be
+closer to a fluid but leaves the piston and inboard pad rocking on the seal alone, ~250 Hz,
+where the previous model had the fluid's distributed springs). What is lost is the restraint
+of each face's own deformation within a patch. That matters for the two large patches on the
+thin back plates only: with one patch each, the back-plate bending under the piston rim and
+the fingers was free and a few modes between 2 and 8 kHz came out 4-14 % lower than with
+distributed springs. So the piston rim is split into four quadrants about the piston axis and
+each finger into an inner and an outer half (r < or > 107.5 mm). With these, on the previous
+(all-conforming) mesh, the first 50 modes of the coarse brake (to 8 kHz) and the first 40 of
+the default one (to 4.8 kHz) agree with consistently integrated distributed springs of the same
+total stiffness to 0.12 % and 0.14 % on average, at most 0.8 % and 0.6 %; the node-pair springs
+of the previous version (lumped by nodal area, which overrates the tilt stiffness of a patch
+a few elements wide) were stiffer by up to 10 % (coarse) and 4.4 % (default). The seal band,
+the pin bores and the abutment ears are compact or small, and splitting them changes nothing
+(checked for the pins: two halves along z or four sectors around them move no frequency).
 
 The seven springs of Table III (``brake_fluid`` ... ``guide_pin_z``) and the layer factor are
 the paper's tuned parameters; the fingers, seal and pin-lateral springs are not in Table III
@@ -98,16 +141,32 @@ the nodal cylindrical frames, ``K_cyl = T^T K T``). Per-DOF component names:
 ``pad_inboard``, ``pad_outboard`` (friction material and layer), ``backplate_inboard``,
 ``backplate_outboard``, ``piston``, ``calliper``, ``carrier``, ``pins``. Nodes shared by a
 bonded pair belong to the pad (friction material / back plate interface) and to the pins
-(pin / lug interface). Contact nodes: the nodes of the friction-layer faces on z = +-h/2,
-``pad_outboard`` (side +1) and ``pad_inboard`` (side -1).
+(pin / lug interface). Contact nodes: the ``(n_r + 1)(n_theta + 1)`` nodes of each
+friction-layer face on z = +-h/2, ``pad_outboard`` (side +1) and ``pad_inboard`` (side -1).
 
 Mesh density
 ------------
-``mesh="coarse"`` (target element size 15 mm: 7,902 DOF, for tests), ``"default"`` (7 mm:
-31,404 DOF), ``"fine"`` (2.8 mm: 252,174 DOF, for benchmarks), or a target element size in
-metres. Every thin feature keeps at least one element through its thickness and the friction
-layer exactly one. Build times on the 2-core development machine: coarse 0.2-0.3 s,
-default 1.6-2.4 s, fine 13-21 s (1.8 GB peak memory).
+``mesh="coarse"`` (target element size 15 mm, for tests), ``"default"`` (7 mm), ``"fine"``
+(2.8 mm, for benchmarks), or a target element size in metres, sets the element size of
+everything but the pads and back plates; ``pad_divisions`` sets their (r, theta) grid
+(:data:`PAD_DIVISIONS`: coarse (3, 7), default (5, 10), fine and sizes given in metres: from the
+element size). Every thin feature keeps at least one element through its thickness and the
+friction layer exactly one (1 mm: its elements are flat by design; the other pad and
+back-plate elements have aspect ratios below 4).
+
+=========  =========  ====================  ===============================================
+mesh       DOFs       contact nodes         build time (2-core development machine, shared)
+=========  =========  ====================  ===============================================
+coarse         5,910  64 (2 x 4 x 8)        0.3 s
+default       22,596  132 (2 x 6 x 11)      1.3-1.7 s
+fine         208,842  1,512 (2 x 18 x 42)   15-26 s (1.7 GB peak memory)
+=========  =========  ====================  ===============================================
+
+Against the same brake with its pads on the 7 mm grid of the rest (350 contact nodes per pad),
+the default contact face raises the natural frequencies below 6 kHz by 0.4 % on average (at
+most 2.4 %) and the pad-bending modes between 7 and 10 kHz by 1-4 %. The first ten natural
+frequencies of the default model with the carrier fixed: 168, 385, 490, 635, 659, 685, 818,
+908, 945, 986 Hz.
 
 Under a line pressure the outboard pad touches the disc mainly along its outer radius (the
 fingers, cantilevered from the bridge, tilt: the familiar calliper opening); the inboard pad,
@@ -134,6 +193,10 @@ __all__ = [
     "ReferenceBrake",
     "COMPONENTS",
     "MESH_SIZES",
+    "PAD_DIVISIONS",
+    "InterfacePatch",
+    "low_rank_factor",
+    "spring_factor",
     "DEFAULT_SPRINGS",
     "TABLE_III_SPRINGS",
     "build_reference_brake",
@@ -156,6 +219,10 @@ _C = {name: i for i, name in enumerate(COMPONENTS)}
 
 #: Target element sizes (m) of the named mesh densities.
 MESH_SIZES = {"coarse": 0.015, "default": 0.007, "fine": 0.0028}
+
+#: Elements (n_r, n_theta) across each pad's friction face of the named mesh densities (None:
+#: from the element size). The contact nodes are the (n_r + 1)(n_theta + 1) nodes of each face.
+PAD_DIVISIONS = {"coarse": (3, 7), "default": (5, 10), "fine": None}
 
 #: Default interface-spring values (N/m; the layer factor is dimensionless and set separately).
 DEFAULT_SPRINGS = {
@@ -437,6 +504,256 @@ def _plan(g: BrakeGeometry, size: float) -> tuple[_Plan, dict]:
     return plan, {"r_nodes": r_nodes, "t_nodes": t_nodes}
 
 
+def _pad_plan(g: BrakeGeometry, divisions: tuple[int, int]):
+    """The (r, theta) tensor grid of the pads and back plates: ``n_r`` x ``n_theta`` elements on the
+    friction face (r pad_inner..pad_outer, theta -pad_half..pad_half) plus the back-plate ears
+    at the same angular spacing. Returns (xy (n2d, 2), quads (nq, 4), rc, tc (deg), r_nodes,
+    t_nodes (deg)); node ``ir * nt + it`` sits at (r_nodes[ir], t_nodes[it])."""
+    n_r, n_t = divisions
+    r_nodes = np.linspace(g.pad_inner_radius, g.pad_outer_radius, n_r + 1)
+    dt = 2.0 * g.pad_half_angle / n_t
+    n_e = max(1, math.ceil((g.backplate_half_angle - g.pad_half_angle) / dt - 1e-6))
+    ear = np.linspace(g.pad_half_angle, g.backplate_half_angle, n_e + 1)
+    t_nodes = np.concatenate([-ear[::-1], np.linspace(-g.pad_half_angle, g.pad_half_angle, n_t + 1)[1:-1], ear])
+    nr, nt = r_nodes.size, t_nodes.size
+    R, T = np.meshgrid(r_nodes, np.radians(t_nodes), indexing="ij")
+    xy = np.column_stack([(R * np.cos(T)).ravel(), (R * np.sin(T)).ravel()])
+    tid = np.arange(nr * nt).reshape(nr, nt)
+    quads = np.stack([tid[:-1, :-1], tid[1:, :-1], tid[1:, 1:], tid[:-1, 1:]], axis=-1).reshape(-1, 4)  # CCW
+    rc = np.repeat(0.5 * (r_nodes[:-1] + r_nodes[1:]), nt - 1)
+    tc = np.tile(0.5 * (t_nodes[:-1] + t_nodes[1:]), nr - 1)
+    return xy, quads, rc, tc, r_nodes, t_nodes
+
+
+def _pad_divisions(mesh, size: float, g: BrakeGeometry, pad_divisions) -> tuple[int, int]:
+    """The pad-face divisions (n_r, n_theta): given, the preset's, or from the element size."""
+    if pad_divisions is None:
+        if isinstance(mesh, str) and PAD_DIVISIONS.get(mesh) is not None:
+            return PAD_DIVISIONS[mesh]
+        rm = 0.5 * (g.pad_inner_radius + g.pad_outer_radius)
+        return (max(1, math.ceil((g.pad_outer_radius - g.pad_inner_radius) / size - 1e-6)),
+                max(2, math.ceil(math.radians(2 * g.pad_half_angle) * rm / size - 1e-6)))
+    try:
+        n_r, n_t = (int(v) for v in pad_divisions)
+        ok = not isinstance(pad_divisions, str) and all(float(v) == int(v) for v in pad_divisions)
+    except (TypeError, ValueError):
+        ok = False
+    if not ok or not (1 <= n_r <= 200 and 2 <= n_t <= 400):
+        raise ParameterError("pad_divisions must be two integers (n_r, n_theta), 1 <= n_r <= 200 and "
+                             f"2 <= n_theta <= 400, but found {pad_divisions!r}")
+    return n_r, n_t
+
+
+# =============================================================================== interface patches
+_GQ = 1.0 / math.sqrt(3.0)
+_FACE_GAUSS = np.array([[-_GQ, -_GQ], [_GQ, -_GQ], [_GQ, _GQ], [-_GQ, _GQ]])
+_FACE_CORNERS = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], dtype=float)
+
+
+def _face_quadrature(xyz: np.ndarray, quads: np.ndarray):
+    """2x2 Gauss rule on bilinear quadrilaterals: points (nq, 3), weights dA (nq,), the corner nodes
+    (nq, 4) and their shape-function values (nq, 4) at each point (nq = 4 per quad)."""
+    f = 1.0 + _FACE_GAUSS[:, None, :] * _FACE_CORNERS[None, :, :]
+    N = 0.25 * f.prod(axis=2)  # (4, 4): point, corner
+    dN = np.stack([0.25 * _FACE_CORNERS[:, 0] * f[..., 1], 0.25 * _FACE_CORNERS[:, 1] * f[..., 0]], axis=2)
+    P = xyz[quads]  # (nf, 4, 3)
+    pts = np.einsum("ga,fai->fgi", N, P).reshape(-1, 3)
+    t = np.einsum("gak,fai->fgki", dN, P)  # (nf, g, 2, 3)
+    dA = np.linalg.norm(np.cross(t[:, :, 0], t[:, :, 1]), axis=2).ravel()
+    nodes = np.repeat(quads, 4, axis=0)
+    shape = np.tile(N, (quads.shape[0], 1))
+    return pts, dA, nodes, shape
+
+
+@dataclass(frozen=True)
+class InterfacePatch:
+    """One face pair of an interface, as the moments the averaged springs are built from.
+
+    Face a (a set of element faces of one solid) and face b (the facing surface of the other
+    solid) cover the same region. For node i of a face, ``moments_*[i] = integral of
+    N_i(x) (1, rho/L, s/L, zeta/L) dA / area``: the consistent nodal area fractions (column 0,
+    summing to 1 over the face) and first moments about the area centroid of face a, in the
+    patch frame (rho along e_r, s along e_theta at the centroid angle, zeta along z; L the rms
+    radius of face a). Face b is integrated either over its own element faces (same region) or,
+    when the two meshes do not match, at the quadrature points of face a with face b's shape
+    functions (a mortar projection; the points are placed on face b by face a's own interpolation
+    of r and theta, so that a rotation about the disc axis moves both faces alike).
+    ``second_moments`` are ``integral of mu nu dA / area`` over face a for mu, nu in
+    (1, rho/L, s/L, zeta/L). ``fraction`` is this patch's share of the interface's total stiffness
+    (1, or its area share when an interface is split into sub-patches). ``faces_a``: the element
+    faces (nf, 4) of face a; ``centre`` (xyz), ``frame_theta`` (rad), ``length`` L and ``area``
+    of face a.
+    """
+
+    nodes_a: np.ndarray
+    moments_a: np.ndarray
+    nodes_b: np.ndarray
+    moments_b: np.ndarray
+    second_moments: np.ndarray
+    fraction: float
+    centre: np.ndarray
+    frame_theta: float
+    length: float
+    area: float
+    faces_a: np.ndarray
+
+    @property
+    def weights_a(self) -> np.ndarray:
+        """Area weights of face a (sum 1)."""
+        return self.moments_a[:, 0]
+
+    @property
+    def weights_b(self) -> np.ndarray:
+        """Area weights of face b (sum 1)."""
+        return self.moments_b[:, 0]
+
+
+def _side_moments(nodes_q, shape_q, w, loc, length):
+    mono = np.column_stack([np.ones(len(w)), loc / length])  # (nq, 4)
+    vals = (w[:, None, None] * shape_q[:, :, None] * mono[:, None, :]) / w.sum()  # (nq, 4 corners, 4)
+    uniq, inv = np.unique(nodes_q.ravel(), return_inverse=True)
+    mom = np.zeros((uniq.size, 4))
+    np.add.at(mom, inv.ravel(), vals.reshape(-1, 4))
+    return uniq, mom
+
+
+def _local(pts, centre, theta):
+    er = np.array([math.cos(theta), math.sin(theta), 0.0])
+    et = np.array([-math.sin(theta), math.cos(theta), 0.0])
+    d = pts - centre
+    return np.column_stack([d @ er, d @ et, d[:, 2]])
+
+
+def _make_patch(xyz, quads_a, side_b, fraction=1.0) -> InterfacePatch:
+    """Moments of face a (``quads_a``) and face b: ``side_b`` is either the quads of face b (their own
+    quadrature) or a callable ``(r, theta) of face a's points -> (nodes (nq, 4), shape values
+    (nq, 4))`` of face b there (mortar)."""
+    pts, w, nq, sq = _face_quadrature(xyz, quads_a)
+    area = float(w.sum())
+    centre = (w[:, None] * pts).sum(axis=0) / area
+    theta = math.atan2(centre[1], centre[0])
+    loc = _local(pts, centre, theta)
+    length = math.sqrt(float((w[:, None] * loc ** 2).sum()) / area)
+    na, ma = _side_moments(nq, sq, w, loc, length)
+    mono = np.column_stack([np.ones(len(w)), loc / length])
+    S = (mono * w[:, None]).T @ mono / area
+    if callable(side_b):
+        # face b's shape functions where face a's own interpolation of (r, theta) puts its points:
+        # then a field linear in (r, theta) (a rotation about the disc axis, an axial
+        # translation) moves both faces' coordinates alike, although face a is straight-sided in x-y
+        P = xyz[nq]
+        r_q = np.einsum("qa,qa->q", sq, np.hypot(P[..., 0], P[..., 1]))
+        t_q = np.einsum("qa,qa->q", sq, np.arctan2(P[..., 1], P[..., 0]))
+        nb_q, sb_q = side_b(r_q, t_q)
+        nb, mb = _side_moments(nb_q, sb_q, w, loc, length)
+    else:
+        pb, wb, nb_q, sb_q = _face_quadrature(xyz, np.asarray(side_b))
+        nb, mb = _side_moments(nb_q, sb_q, wb, _local(pb, centre, theta), length)
+    return InterfacePatch(na, ma, nb, mb, 0.5 * (S + S.T), float(fraction), centre, theta, length, area,
+                          np.asarray(quads_a))
+
+
+#: The six rigid-body fields in a patch frame: for each, direction (0 r, 1 theta, 2 z) -> its
+#: coefficients on the monomials (1, rho/L, s/L, zeta/L). T* translations, R* rotations about
+#: the patch axes (R_r: u = e_r x x, ...).
+_RIGID_FIELDS = {
+    "Tr": {0: (1, 0, 0, 0)},
+    "Tt": {1: (1, 0, 0, 0)},
+    "Tz": {2: (1, 0, 0, 0)},
+    "Rr": {1: (0, 0, 0, -1), 2: (0, 0, 1, 0)},
+    "Rt": {0: (0, 0, 0, 1), 2: (0, -1, 0, 0)},
+    "Rz": {0: (0, 0, -1, 0), 1: (0, 1, 0, 0)},
+}
+_RIGID = tuple(_RIGID_FIELDS)
+
+
+def _patch_columns(patch: InterfacePatch, directions, fields, n_full: int, tol: float = 1e-9) -> sps.csc_matrix:
+    """The columns g_k (n_full x rank) of one patch's averaged spring, ``K_patch = sum_k g_k g_k^T``.
+
+    The relative displacement field (face a minus face b) restricted to *directions* is projected
+    (area-weighted L2) onto the span of the rigid *fields* restricted to those directions; g_k are the
+    orthonormal coordinates of that projection on face a minus those on face b, times
+    sqrt(fraction). For a rigid relative motion the energy is exactly that of uniformly
+    distributed springs of the same total stiffness.
+    """
+    C = np.zeros((len(fields), 3, 4))
+    for m, name in enumerate(fields):
+        for d, coef in _RIGID_FIELDS[name].items():
+            if d in directions:
+                C[m, d] = coef
+    gram = np.einsum("mdi,ij,ndj->mn", C, patch.second_moments, C)
+    lam, V = np.linalg.eigh(gram)
+    keep = lam > tol * max(lam.max(), 1e-300)
+    B = V[:, keep] / np.sqrt(lam[keep])
+    Ck = np.einsum("mk,mdi->kdi", B, C)  # orthonormal fields: (rank, 3, 4)
+    rows, cols, vals = [], [], []
+    scale = math.sqrt(patch.fraction)
+    for nodes, mom, sign in ((patch.nodes_a, patch.moments_a, 1.0), (patch.nodes_b, patch.moments_b, -1.0)):
+        v = np.einsum("ni,kdi->kdn", mom, Ck)
+        for k in range(Ck.shape[0]):
+            for d in directions:
+                rows.append(3 * nodes + d)
+                cols.append(np.full(nodes.size, k))
+                vals.append(sign * scale * v[k, d])
+    rows, cols, vals = (np.concatenate(x) for x in (rows, cols, vals))
+    return sps.csc_matrix((vals, (rows, cols)), shape=(n_full, Ck.shape[0]))
+
+
+def low_rank_factor(matrix, tol: float = 1e-10, max_block: int = 8000):
+    """A low-rank factor of a symmetric positive semi-definite (spring) matrix: ``(G, w)`` with
+    ``matrix ~= G diag(w) G^T``, G sparse (n x r) with orthonormal columns, w > 0 (r,).
+
+    The matrix is restricted to its rows and columns with a nonzero entry and split into the
+    connected blocks of its sparsity graph (one per patch, or per group of sub-patches sharing
+    nodes, for the averaged springs); each block is decomposed densely (``numpy.linalg.eigh``) and
+    the eigenvalues above ``tol`` times the largest are kept, so the dropped part has a norm below
+    ``tol * max(w)``. For the interface springs of the reference brake the rank r is a few to a
+    dozen (module docstring), so a Craig-Bampton reduction can take the r coordinates ``G^T x``
+    as boundary coordinates instead of all patch DOFs. Refuses blocks larger than *max_block*
+    and matrices with a clearly negative eigenvalue.
+    """
+    from scipy.sparse import csgraph
+
+    A = sps.csr_matrix(matrix, dtype=float)
+    n = A.shape[0]
+    if A.shape != (n, n):
+        raise ParameterError(f"low_rank_factor: expected a square matrix but found {A.shape}")
+    A.eliminate_zeros()
+    coo = A.tocoo()
+    rows = np.unique(np.concatenate([coo.row, coo.col]))
+    if rows.size == 0:
+        return sps.csc_matrix((n, 0)), np.zeros(0)
+    S = A[rows][:, rows]
+    S = (0.5 * (S + S.T)).tocsr()
+    ncomp, labels = csgraph.connected_components(S, directed=False)
+    blocks = []
+    for c in range(ncomp):
+        loc = np.flatnonzero(labels == c)
+        if loc.size > max_block:
+            raise ParameterError(f"low_rank_factor: a block of {loc.size} nonzero rows exceeds max_block={max_block} "
+                                 "(a dense eigen decomposition of that size is too expensive)")
+        lam, V = np.linalg.eigh(S[loc][:, loc].toarray())
+        blocks.append((loc, lam, V))
+    top = max(float(lam.max()) for _, lam, _ in blocks)
+    low = min(float(lam.min()) for _, lam, _ in blocks)
+    if not top > 0 or low < -1e-8 * top:
+        raise ParameterError(f"low_rank_factor: the matrix is not positive semi-definite (eigenvalues {low:.3g} .. {top:.3g})")
+    r_idx, c_idx, vals, w = [], [], [], []
+    for loc, lam, V in blocks:
+        for k in np.flatnonzero(lam > tol * top)[::-1]:
+            r_idx.append(rows[loc])
+            c_idx.append(np.full(loc.size, len(w)))
+            vals.append(V[:, k])
+            w.append(lam[k])
+    G = sps.csc_matrix((np.concatenate(vals), (np.concatenate(r_idx), np.concatenate(c_idx))), shape=(n, len(w)))
+    return G, np.array(w)
+
+
+def spring_factor(spring: Spring, tol: float = 1e-10):
+    """``(G, w)`` with ``spring.matrix ~= G diag(w) G^T`` (:func:`low_rank_factor` of its matrix)."""
+    return low_rank_factor(spring.matrix, tol)
+
+
 # =============================================================================== the 3-D mesh
 @dataclass(frozen=True)
 class BrakeMesh:
@@ -453,8 +770,10 @@ class BrakeMesh:
     contact_nodes, contact_side, contact_pad : the friction-surface nodes (side +1 outboard).
     contact_areas : consistent nodal areas of the contact nodes (m^2).
     fixed_nodes : the carrier feet nodes bolted to the knuckle.
-    interfaces : name -> list of patches ``(nodes_a, nodes_b, weights)`` (weights sum to 1 per patch).
+    interfaces : name -> list of :class:`InterfacePatch` (face a, face b, their area and first-moment
+        weights, the patch's share of the interface stiffness).
     z_levels : the z coordinates of the node layers.
+    pad_divisions : (n_r, n_theta) elements across each pad's friction face.
     """
 
     xyz: np.ndarray
@@ -473,6 +792,7 @@ class BrakeMesh:
     geometry: BrakeGeometry
     element_size: float
     z_levels: np.ndarray
+    pad_divisions: tuple = (0, 0)
 
     @property
     def n_nodes(self) -> int:
@@ -498,12 +818,24 @@ def _element_size(mesh) -> float:
     return size
 
 
-def brake_mesh(mesh="default", geometry: BrakeGeometry | None = None) -> BrakeMesh:
-    """Generate the hexahedral mesh of the reference brake (see the module docstring)."""
+def brake_mesh(mesh="default", geometry: BrakeGeometry | None = None, pad_divisions=None) -> BrakeMesh:
+    """Generate the hexahedral mesh of the reference brake (see the module docstring).
+
+    *pad_divisions* ``(n_r, n_theta)``: elements across each pad's friction face (radially and over
+    its angle); default :data:`PAD_DIVISIONS` of the preset, or from the element size.
+    """
     g = geometry or BrakeGeometry()
     g.check()
     size = _element_size(mesh)
+    divisions = _pad_divisions(mesh, size, g, pad_divisions)
     plan, _ = _plan(g, size)
+    # the pads and back plates have their own (r, theta) grid, appended to the plan
+    pxy, pquads, prc, ptc, pr_nodes, pt_nodes = _pad_plan(g, divisions)
+    n_main2d, n_mainq = plan.xy.shape[0], plan.quads.shape[0]
+    plan = _Plan(np.concatenate([plan.xy, pxy]), np.concatenate([plan.quads, pquads + n_main2d]),
+                 np.concatenate([plan.rc, prc]), np.concatenate([plan.tc, ptc]),
+                 np.concatenate([plan.incl, np.full(len(prc), -1)]), np.concatenate([plan.region, np.full(len(prc), -1)]))
+    on_pad_plan = np.arange(plan.quads.shape[0])[:, None] >= n_mainq
     L = g.levels()
     zb = _uniq([v for k, v in L.items()] + [-L["zs"], -L["layer"], -L["pad_top"], -L["bp_top"],
                                                g.seal_band[0], g.seal_band[1]])
@@ -530,6 +862,7 @@ def brake_mesh(mesh="default", geometry: BrakeGeometry | None = None) -> BrakeMe
 
     def put(name, mask):
         mask = np.broadcast_to(mask, comp.shape)
+        mask = mask & (on_pad_plan if name.startswith(("pad_", "backplate_")) else ~on_pad_plan)
         clash = mask & (comp >= 0)
         if np.any(clash):
             other = COMPONENTS[comp[clash][0]]
@@ -624,46 +957,121 @@ def brake_mesh(mesh="default", geometry: BrakeGeometry | None = None) -> BrakeMe
         f, _ = solid.boundary_faces(elements[sel])
         faces_by_group[grp] = f
 
-    def patch(ga, gb, pred):
-        fa = faces_by_group[_GROUPS.index(ga)]
-        partner = lookup[_GROUPS.index(gb), node_key[fa]]  # (nf, 4)
-        ok = np.all(partner >= 0, axis=1)
-        P = xyz[fa]
+    def select(grp, pred):
+        f = faces_by_group[_GROUPS.index(grp)]
+        P = xyz[f]
         cen = P.mean(axis=1)
         nrm = np.cross(P[:, 2] - P[:, 0], P[:, 3] - P[:, 1])
         nrm /= np.linalg.norm(nrm, axis=1)[:, None]
         ccyl = np.column_stack([np.hypot(cen[:, 0], cen[:, 1]), np.degrees(np.arctan2(cen[:, 1], cen[:, 0])), cen[:, 2]])
-        ok &= pred(ccyl, nrm)
+        return f, pred(ccyl, nrm)
+
+    def patch(ga, pred, side_b, split=None):
+        """Patches on the faces of group *ga* where *pred* holds, facing *side_b*: ``("partner", gb)``
+        (coincident nodes of group gb), ``("faces", gb, pred_b)`` (gb's own faces over the same
+        region) or ``("grid", group, z)`` (the pad grid of a pad group at height z, by mortar)."""
+        if split is not None and side_b[0] == "faces":
+            raise ParameterError("mesh: sub-patches need a partner or grid side")
+        fa, ok = select(ga, pred)
+        if side_b[0] == "partner":
+            partner = lookup[_GROUPS.index(side_b[1]), node_key[fa]]  # (nf, 4)
+            ok &= np.all(partner >= 0, axis=1)
+            partner = partner[ok]
         if not np.any(ok):
-            raise ParameterError(f"mesh: empty interface between {ga} and {gb}")
-        fa, partner = fa[ok], partner[ok]
-        area = solid.face_nodal_areas(xyz, fa, N)
-        a = np.unique(fa)
-        m = dict(zip(fa.ravel().tolist(), partner.ravel().tolist()))
-        b = np.array([m[i] for i in a.tolist()])
-        w = area[a] / area[a].sum()
-        return a, b, w
+            raise ParameterError(f"mesh: empty interface between {ga} and {side_b[1]}")
+        fa = fa[ok]
+        cen = xyz[fa].mean(axis=1)
+        parts = [np.ones(len(fa), dtype=bool)] if split is None else [s_ for s_ in split(cen) if s_.any()]
+        areas = [solid.face_nodal_areas(xyz, fa[s_]).sum() for s_ in parts]
+        out = []
+        for s_, area in zip(parts, areas):
+            if side_b[0] == "partner":
+                b_ = partner[s_]
+            elif side_b[0] == "faces":
+                fb, okb = select(side_b[1], side_b[2])
+                b_ = fb[okb]
+                if not len(b_):
+                    raise ParameterError(f"mesh: empty interface face on {side_b[1]}")
+            else:
+                b_ = grid_side(*side_b[1:])
+            out.append(_make_patch(xyz, fa[s_], b_, area / sum(areas)))
+        return out
+
+    kz_of = {round(float(v), 12): k for k, v in enumerate(z_nodes)}
+    nt_p = pt_nodes.size
+
+    def grid_side(grp, zlev):
+        """Mortar side on the pad grid of *grp* at height *zlev*: nodes and bilinear (r, theta) shape
+        values at given points."""
+        kz = kz_of[round(float(zlev), 12)]
+
+        def locate(r, t):
+            t = np.degrees(t)
+            tol = 1e-9
+            if np.any((r < pr_nodes[0] - tol) | (r > pr_nodes[-1] + tol) | (t < pt_nodes[0] - tol) | (t > pt_nodes[-1] + tol)):
+                raise ParameterError("mesh: an interface face lies outside the back plate")
+            i = np.clip(np.searchsorted(pr_nodes, r) - 1, 0, pr_nodes.size - 2)
+            j = np.clip(np.searchsorted(pt_nodes, t) - 1, 0, nt_p - 2)
+            u = (r - pr_nodes[i]) / (pr_nodes[i + 1] - pr_nodes[i])
+            v = (t - pt_nodes[j]) / (pt_nodes[j + 1] - pt_nodes[j])
+            ids2d = n_main2d + np.stack([i * nt_p + j, (i + 1) * nt_p + j, (i + 1) * nt_p + j + 1, i * nt_p + j + 1], 1)
+            nodes = lookup[_GROUPS.index(grp), ids2d * nzn + kz]
+            if np.any(nodes < 0):
+                raise ParameterError("mesh: an interface face lies outside the back plate")
+            shape = np.stack([(1 - u) * (1 - v), u * (1 - v), u * v, (1 - u) * v], axis=1)
+            return nodes, shape
+
+        return locate
 
     horiz = lambda n: np.abs(n[:, 2]) > 0.99  # noqa: E731
     vert = lambda n: np.abs(n[:, 2]) < 0.01  # noqa: E731
     near = lambda v, x: np.abs(v - x) < 1e-7  # noqa: E731
     pb = L["piston_bottom"]
-    pads = ("inboard_pad", "outboard_pad")
+
+    def finger_halves(c):
+        """Each finger (theta > 0, theta < 0) in an inner and an outer half (r)."""
+        r = np.hypot(c[:, 0], c[:, 1])
+        mid = 0.5 * (g.pad_inner_radius + g.pad_outer_radius)
+        return [(c[:, 1] * sd > 0) & ((r >= mid) == outer) for sd in (1, -1) for outer in (False, True)]
+
+    def rim_sectors(c):
+        """The piston rim in four quadrants about the piston axis, centred on +-r and +-theta."""
+        ang = np.arctan2(c[:, 1], c[:, 0] - g.piston_centre_radius) + np.pi / 4
+        k = np.floor((ang % (2 * np.pi)) / (np.pi / 2)).astype(int)
+        return [k == i for i in range(4)]
+
+    bpa = g.backplate_half_angle
+
+    def ear(sign):
+        return lambda c, n: vert(n) & (np.abs(c[:, 1] - sign * bpa) < 1e-6)
+
+    def abutment(sign, zlo, zhi):
+        return lambda c, n: (ear(sign)(c, n) & (c[:, 2] > zlo) & (c[:, 2] < zhi)
+                             & (c[:, 0] > g.pad_inner_radius) & (c[:, 0] < g.pad_outer_radius))
+
+    def abutments(sign):
+        return (patch("inboard_pad", ear(sign), ("faces", "carrier", abutment(sign, -bpt, -ptop)))
+                + patch("outboard_pad", ear(sign), ("faces", "carrier", abutment(sign, ptop, bpt))))
+
     interfaces = {
-        "brake_fluid": [patch("piston", "calliper", lambda c, n: horiz(n) & near(c[:, 2], pb))],
-        "piston_seal": [patch("piston", "calliper",
-                              lambda c, n: vert(n) & (c[:, 2] > g.seal_band[0]) & (c[:, 2] < g.seal_band[1]))],
-        "piston_backplate": [patch("piston", "inboard_pad", lambda c, n: horiz(n) & near(c[:, 2], L["rim"]))],
-        "fingers_backplate": [patch("calliper", "outboard_pad", lambda c, n: horiz(n) & near(c[:, 2], bpt))],
-        "trailing_abutment": [patch(p, "carrier", lambda c, n: vert(n) & (c[:, 1] > 0)) for p in pads],
-        "leading_abutment": [patch(p, "carrier", lambda c, n: vert(n) & (c[:, 1] < 0)) for p in pads],
-        "guide_pin": [patch("calliper", "carrier", lambda c, n, s=s: vert(n) & (s * c[:, 1] > 0)) for s in (1, -1)],
+        "brake_fluid": patch("piston", lambda c, n: horiz(n) & near(c[:, 2], pb), ("partner", "calliper")),
+        "piston_seal": patch("piston", lambda c, n: vert(n) & (c[:, 2] > g.seal_band[0]) & (c[:, 2] < g.seal_band[1]),
+                             ("partner", "calliper")),
+        "piston_backplate": patch("piston", lambda c, n: horiz(n) & near(c[:, 2], L["rim"]),
+                                  ("grid", "inboard_pad", -bpt), split=rim_sectors),
+        "fingers_backplate": patch("calliper", lambda c, n: horiz(n) & near(c[:, 2], bpt) & (c[:, 0] < g.pad_outer_radius),
+                                   ("grid", "outboard_pad", bpt), split=finger_halves),
+        "trailing_abutment": abutments(1),
+        "leading_abutment": abutments(-1),
+        "guide_pin": [p_ for s in (1, -1)
+                      for p_ in patch("calliper", lambda c, n, s=s: vert(n) & (s * c[:, 1] > 0), ("partner", "carrier"))],
     }
     return BrakeMesh(
         xyz=xyz, cyl=cyl, elements=elements, element_component=ecomp, node_component=node_component,
         layer_elements=layer_elements, layer_faces=layer_faces, contact_nodes=contact_nodes,
         contact_side=contact_side, contact_pad=contact_pad, contact_areas=areas_all[contact_nodes],
         fixed_nodes=fixed, interfaces=interfaces, geometry=g, element_size=size, z_levels=z_nodes,
+        pad_divisions=tuple(divisions),
     )
 
 
@@ -691,13 +1099,17 @@ class ReferenceBrake:
     """The reference brake: its mesh, its stationary model and the options it was built with.
 
     ``model`` has all DOFs but those of the fixed carrier feet; ``dof_of_node`` maps a mesh node
-    and direction (0 r, 1 theta, 2 z) to the model DOF (-1 where fixed).
+    and direction (0 r, 1 theta, 2 z) to the model DOF (-1 where fixed). ``spring_factors``: for
+    each interface spring, ``(G, w)`` with ``spring.matrix == G diag(w) G^T`` up to rounding, as
+    built (G sparse n x rank, its columns the averaged-motion vectors g_k, not orthonormal; w ones);
+    :func:`spring_factor` gives an orthonormal factor of any spring matrix.
     """
 
     model: StationaryModel
     mesh: BrakeMesh
     options: dict
     dof_of_node: np.ndarray = field(repr=False)
+    spring_factors: dict = field(default_factory=dict, repr=False)
 
     @property
     def piston_area(self) -> float:
@@ -709,11 +1121,11 @@ class ReferenceBrake:
         the inboard pad) and the same on the bore bottom of the housing (-z), distributed by
         consistent nodal area."""
         p = nonnegative("line pressure", line_pressure)
-        a, b, w = self.mesh.interfaces["brake_fluid"][0]
+        patch = self.mesh.interfaces["brake_fluid"][0]
         f = np.zeros(self.model.n)
         F = p * self.piston_area
-        np.add.at(f, self.dof_of_node[a, 2], w * F)
-        np.add.at(f, self.dof_of_node[b, 2], -w * F)
+        np.add.at(f, self.dof_of_node[patch.nodes_a, 2], patch.weights_a * F)
+        np.add.at(f, self.dof_of_node[patch.nodes_b, 2], -patch.weights_b * F)
         return f
 
     def rebuild(self, **changes) -> "ReferenceBrake":
@@ -723,16 +1135,24 @@ class ReferenceBrake:
         return build_reference_brake(**opts)
 
 
-def _spring_matrix(patches, directions, dof_full, n_full) -> sps.csr_matrix:
-    rows, cols, vals = [], [], []
-    for a, b, w in patches:
-        for d in directions:
-            ia, ib = dof_full(a, d), dof_full(b, d)
-            rows += [ia, ia, ib, ib]
-            cols += [ia, ib, ia, ib]
-            vals += [w, -w, -w, w]
-    rows, cols, vals = (np.concatenate(v) for v in (rows, cols, vals))
-    return sps.csr_matrix((vals, (rows, cols)), shape=(n_full, n_full))
+def _spring_factor_columns(patches, directions, fields, n_full) -> sps.csc_matrix:
+    return sps.hstack([_patch_columns(p, directions, fields, n_full) for p in patches]).tocsc()
+
+
+#: The springs: interface, directions (0 r, 1 theta, 2 z) and the fields their patches are tied by.
+_SPRING_LAYOUT = {
+    "brake_fluid": ("brake_fluid", (2,), _RIGID),
+    "piston_seal_lateral": ("piston_seal", (0, 1), _RIGID),
+    "piston_backplate_z": ("piston_backplate", (2,), _RIGID),
+    "piston_backplate_theta": ("piston_backplate", (1,), _RIGID),
+    "fingers_backplate_z": ("fingers_backplate", (2,), _RIGID),
+    "fingers_backplate_theta": ("fingers_backplate", (1,), _RIGID),
+    "trailing_abutment_theta": ("trailing_abutment", (1,), _RIGID),
+    "leading_abutment_theta": ("leading_abutment", (1,), _RIGID),
+    "leading_abutment_r": ("leading_abutment", (0,), _RIGID),
+    "guide_pin_z": ("guide_pin", (2,), _RIGID),
+    "guide_pin_lateral": ("guide_pin", (0, 1), _RIGID),
+}
 
 
 def build_reference_brake(
@@ -746,11 +1166,13 @@ def build_reference_brake(
     layer_element_factors=None,
     element: str = "hex8i",
     geometry: BrakeGeometry | None = None,
+    pad_divisions=None,
 ) -> ReferenceBrake:
     """Build the reference brake and return it with its mesh (see :func:`reference_brake`)."""
     options = dict(mesh=mesh, pad_modulus=pad_modulus, friction_layer_factor=friction_layer_factor,
                    springs=dict(springs or {}), damping=damping, pad_anisotropy=pad_anisotropy,
-                   layer_element_factors=layer_element_factors, element=element, geometry=geometry)
+                   layer_element_factors=layer_element_factors, element=element, geometry=geometry,
+                   pad_divisions=pad_divisions)
     pad_modulus = positive("pad_modulus", pad_modulus)
     if not 1e8 <= pad_modulus <= 1e12:
         raise ParameterError(f"pad_modulus must be a Young's modulus in Pa (e.g. 8e9) but found {pad_modulus}")
@@ -766,7 +1188,7 @@ def build_reference_brake(
     if not isinstance(damping, Damping):
         raise ParameterError(f"damping must be a Damping but found {type(damping).__name__}")
 
-    m = brake_mesh(mesh, geometry)
+    m = brake_mesh(mesh, geometry, pad_divisions)
     ne, N = m.n_elements, m.n_nodes
     lf = np.ones(m.layer_elements.size)
     if layer_element_factors is not None:
@@ -812,23 +1234,7 @@ def build_reference_brake(
     dof_of_node[free] = np.arange(free.sum())
     dof_of_node = dof_of_node.reshape(N, 3)
 
-    def dof_full(nodes, d):
-        return 3 * np.asarray(nodes) + d
-
     n_full = 3 * N
-    sp_dirs = {
-        "brake_fluid": ("brake_fluid", (2,)),
-        "piston_seal_lateral": ("piston_seal", (0, 1)),
-        "piston_backplate_z": ("piston_backplate", (2,)),
-        "piston_backplate_theta": ("piston_backplate", (1,)),
-        "fingers_backplate_z": ("fingers_backplate", (2,)),
-        "fingers_backplate_theta": ("fingers_backplate", (1,)),
-        "trailing_abutment_theta": ("trailing_abutment", (1,)),
-        "leading_abutment_theta": ("leading_abutment", (1,)),
-        "leading_abutment_r": ("leading_abutment", (0,)),
-        "guide_pin_z": ("guide_pin", (2,)),
-        "guide_pin_lateral": ("guide_pin", (0, 1)),
-    }
 
     def restrict(A):
         A = A.tocsr()
@@ -837,9 +1243,12 @@ def build_reference_brake(
 
     spring_terms = [Spring("friction_layer_factor", factor, restrict(K_layer), unit="1",
                            description="friction-layer elements at unit modulus factor (Table III, first row)")]
-    for name, (iface, dirs) in sp_dirs.items():
-        Kj = _spring_matrix(m.interfaces[iface], dirs, dof_full, n_full)
-        spring_terms.append(Spring(name, values[name], restrict(Kj), unit="N/m", description=_SPRING_DESCRIPTIONS[name]))
+    factors = {}
+    for name, (iface, dirs, fields) in _SPRING_LAYOUT.items():
+        G = _spring_factor_columns(m.interfaces[iface], dirs, fields, n_full)
+        factors[name] = G[free].tocsc()
+        spring_terms.append(Spring(name, values[name], restrict(G @ G.T), unit="N/m",
+                                   description=_SPRING_DESCRIPTIONS[name]))
 
     node_ids = np.nonzero(free_node)[0]
     nodes = Nodes(node_ids, m.cyl[node_ids, 0], m.cyl[node_ids, 1], m.cyl[node_ids, 2])
@@ -853,7 +1262,8 @@ def build_reference_brake(
         nodes=nodes, dof_node=dof_node, dof_direction=dof_direction, contacts=contacts,
         dof_component=dof_component, name=f"reference_brake({size_name})",
     )
-    return ReferenceBrake(model=model, mesh=m, options=options, dof_of_node=dof_of_node)
+    return ReferenceBrake(model=model, mesh=m, options=options, dof_of_node=dof_of_node,
+                          spring_factors={k: (G, np.ones(G.shape[1])) for k, G in factors.items()})
 
 
 def reference_brake(
@@ -876,6 +1286,11 @@ def reference_brake(
     damping : default ``Damping("modal", 0.001)`` (the paper's 0.1 %).
     **kwargs : ``pad_anisotropy`` (E_z / E_r of the friction material, 0.5), ``layer_element_factors``
         (per layer element, in the order of ``BrakeMesh.layer_elements``), ``element``
-        (``"hex8i"`` or ``"hex8"``), ``geometry`` (:class:`BrakeGeometry`).
+        (``"hex8i"`` or ``"hex8"``), ``geometry`` (:class:`BrakeGeometry`), ``pad_divisions``
+        ``(n_r, n_theta)``: elements across each pad's friction face, radially and over its 60
+        degrees, independent of the element size elsewhere; the contact nodes are the
+        ``(n_r + 1)(n_theta + 1)`` nodes of each face. Default :data:`PAD_DIVISIONS` of the preset
+        (coarse (3, 7): 64 contact nodes, default (5, 10): 132, fine: from the element size, 1,512),
+        or from the element size when *mesh* is a size.
     """
     return build_reference_brake(mesh, pad_modulus, friction_layer_factor, springs, damping, **kwargs).model

@@ -43,7 +43,7 @@ def _rgb(hexcolour: str) -> np.ndarray:
 
 
 def _faces_of(mesh):
-    """Boundary quads of each node group with the component of the owning element."""
+    """Boundary quads of each node group with the component of the owning element and the group."""
     from . import solid
     from .brake import COMPONENTS, _GROUP_OF
 
@@ -51,7 +51,7 @@ def _faces_of(mesh):
     groups = np.array([_GROUP_OF[c] for c in COMPONENTS])[mesh.element_component]
     layer = np.zeros(mesh.n_elements, dtype=bool)
     layer[mesh.layer_elements] = True
-    quads, names = [], []
+    quads, names, owners = [], [], []
     for g in np.unique(groups):
         sel = np.nonzero(groups == g)[0]
         f, owner = solid.boundary_faces(mesh.elements[sel])
@@ -60,7 +60,40 @@ def _faces_of(mesh):
         nm[layer[e]] = "friction_layer"
         quads.append(f)
         names.append(nm)
-    return np.concatenate(quads), np.concatenate(names)
+        owners.append(np.full(len(f), g))
+    return np.concatenate(quads), np.concatenate(names), np.concatenate(owners)
+
+
+def _touching_faces(P: np.ndarray, group: np.ndarray) -> np.ndarray:
+    """Faces (P: (nf, 4, 3)) covered by coplanar faces of another group: one side of an interface
+    whose meshes do not match (the fingers and the piston rim on the back plates' own grid, the
+    abutments). Drawn, they would fight for depth; in place they are hidden anyway."""
+    cen = P.mean(axis=1)
+    nrm = np.cross(P[:, 2] - P[:, 0], P[:, 3] - P[:, 1])
+    nrm /= np.maximum(np.linalg.norm(nrm, axis=1), 1e-300)[:, None]
+    th = np.arctan2(cen[:, 1], cen[:, 0])
+    et = np.column_stack([-np.sin(th), np.cos(th), np.zeros_like(th)])
+    horizontal = np.abs(nrm[:, 2]) > 0.99
+    radial_plane = (np.abs(np.einsum("ij,ij->i", nrm, et)) > 0.99) & ~horizontal
+    hidden = np.zeros(len(P), dtype=bool)
+    for sel, key, coords in ((horizontal, np.round(cen[:, 2], 9), lambda X: X[..., :2]),
+                             (radial_plane, np.round(th, 9), lambda X: np.stack([np.hypot(X[..., 0], X[..., 1]), X[..., 2]], -1))):
+        idx = np.flatnonzero(sel)
+        for k in np.unique(key[idx]):
+            on = idx[key[idx] == k]
+            if np.unique(group[on]).size < 2:
+                continue
+            q2 = coords(P[on])  # (m, 4, 2)
+            # sample points of each face (centre and points towards its corners)
+            c2 = q2.mean(axis=1)
+            pts = np.concatenate([c2[:, None, :], c2[:, None, :] + 0.9 * (q2 - c2[:, None, :])], axis=1)  # (m, 5, 2)
+            e = np.roll(q2, -1, axis=1) - q2  # edges (m, 4, 2)
+            d = pts[:, :, None, None, :] - q2[None, None, :, :, :]  # (m, 5, m quads, 4, 2)
+            cross = e[None, None, ..., 0] * d[..., 1] - e[None, None, ..., 1] * d[..., 0]
+            inside = np.all(cross > 0, axis=3) | np.all(cross < 0, axis=3)  # (m, 5, m)
+            inside &= (group[on][:, None] != group[on][None, :])[:, None, :]
+            hidden[on[inside.any(axis=2).all(axis=1)]] = True  # every sample point covered
+    return hidden
 
 
 def _disc_sector(g, theta_range=(-80.0, 80.0), size=0.006):
@@ -99,10 +132,12 @@ def _shade(P: np.ndarray, base: np.ndarray, light: np.ndarray) -> np.ndarray:
 def _draw(ax, mesh, offsets, elev, azim, show_disc, title, zoom=1.3, disc_alpha=1.0):
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-    quads, names = _faces_of(mesh)
+    quads, names, groups = _faces_of(mesh)
     P = mesh.xyz[quads].copy()  # (nf, 4, 3)
     for name, off in offsets.items():
         P[names == name] += np.asarray(off)
+    keep = ~_touching_faces(P, groups)
+    P, names = P[keep], names[keep]
     P *= 1e3
     e, a = np.radians(elev), np.radians(azim)
     view = np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
@@ -120,7 +155,7 @@ def _draw(ax, mesh, offsets, elev, azim, show_disc, title, zoom=1.3, disc_alpha=
     P = np.concatenate(polys)
     C = np.concatenate(colours)
     pc = Poly3DCollection(P, facecolors=C, edgecolors=np.column_stack([C[:, :3] * 0.55, np.minimum(C[:, 3], 0.5)]),
-                          linewidths=0.15)
+                          linewidths=0.15, zsort="max")
     ax.add_collection3d(pc)
     lo, hi = P.reshape(-1, 3).min(0), P.reshape(-1, 3).max(0)
     c = 0.5 * (lo + hi)
@@ -168,13 +203,16 @@ def plot_mesh(model_or_mesh, path, *, title: str | None = None, dpi: int = 160, 
                    for n in _LABELS if n in names]
         fig.legend(handles=handles, loc="lower center", ncol=5, fontsize=8, frameon=False)
         dofs = 3 * (mesh.n_nodes - len(mesh.fixed_nodes))
+        n_r, n_t = getattr(mesh, "pad_divisions", (0, 0))
+        pads = f", pads {n_r} x {n_t}" if n_r else ""
         fig.suptitle(title or f"Reference floating-calliper brake: {mesh.n_elements:,} hexahedra, {dofs:,} DOFs "
-                     f"(element size {1e3 * mesh.element_size:g} mm)", fontsize=12)
+                     f"(element size {1e3 * mesh.element_size:g} mm{pads})", fontsize=12)
         g = mesh.geometry
         fig.text(0.5, 0.115, f"disc a = {1e3 * g.disc_inner_radius:g} mm, b = {1e3 * g.disc_outer_radius:g} mm, "
                  f"h = {1e3 * g.disc_thickness:g} mm; pads r {1e3 * g.pad_inner_radius:g}-{1e3 * g.pad_outer_radius:g} mm, "
                  f"{2 * g.pad_half_angle:g} deg; piston radius {1e3 * g.piston_radius:g} mm; "
-                 f"{len(mesh.contact_nodes):,} contact nodes", ha="center", fontsize=8, color="0.3")
+                 f"{len(mesh.contact_nodes):,} contact nodes"
+                 + (f" ({n_r + 1} x {n_t + 1} per pad face)" if n_r else ""), ha="center", fontsize=8, color="0.3")
         fig.subplots_adjust(left=0.0, right=1.0, top=0.92, bottom=0.1, wspace=0.0)
     elif isinstance(obj, StationaryModel):
         node_ids, first = np.unique(obj.dof_node, return_index=True)
