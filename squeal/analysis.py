@@ -191,7 +191,7 @@ def solve_point(model: AnalysisModel, point, band_hz=(0.0, np.inf), *, solver=so
         s = spectrum(model.brake.system.at(point), solver, point=point)
     s = s.band(*band_hz)
     springs = dict(point.springs)
-    parts = tuple(model.partition(s.eigenvalues[i], s.vectors[:, i], springs) for i in range(len(s)))
+    parts = tuple(model.partition.many(s.eigenvalues, s.vectors, springs)) if len(s) else ()
     return OperatingResult(s, parts)
 
 

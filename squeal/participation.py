@@ -73,32 +73,47 @@ class EnergyPartition:
         self.springs = [(s.name, s.matrix) for s in st.springs]
 
     def __call__(self, lam: complex, xi_system: np.ndarray, spring_values: dict) -> ModeParticipation:
+        """Participation of one mode (eigenvalue *lam*, system-coordinate vector *xi_system*)."""
+        return self.many(np.array([lam]), np.asarray(xi_system)[:, None], spring_values)[0]
+
+    def many(self, lams: np.ndarray, XI: np.ndarray, spring_values: dict) -> list[ModeParticipation]:
+        """Participation of the modes in the columns of *XI* (one pass of matrix products)."""
         b = self.brake
-        xi = b.Q @ xi_system
-        x = b.T @ xi
-        y = xi[b.disc_slice]
-        w2 = abs(lam) ** 2
+        Xc = b.Q @ XI
+        X = b.T @ Xc
+        Y = Xc[b.disc_slice]
+        w2 = np.abs(np.asarray(lams)) ** 2
+        if self.expansion is None:
+            XF = X
+        else:  # real expansion times complex vectors, without casting the expansion to complex
+            XF = self.expansion @ X.real + 1j * (self.expansion @ X.imag)
+        MX, KX = self.M @ XF, self.K @ XF
         kin, stn = {}, {}
-        xf = x if self.expansion is None else self.expansion @ x
-        Mx, Kx = self.M @ xf, self.K @ xf
         for c, idx in self.blocks.items():
-            kin[c] = w2 * float(np.real(np.vdot(xf[idx], Mx[idx])))
-            stn[c] = float(np.real(np.vdot(xf[idx], Kx[idx])))
-        stn["interfaces"] = sum(spring_values.get(n, 0.0) * float(np.real(np.vdot(x, Km @ x))) for n, Km in self.springs)
-        kin["interfaces"] = 0.0
-        ay = np.abs(y) ** 2
-        kin["disc"] = w2 * float(ay.sum())
-        stn["disc"] = float((b.disc_omega**2 * ay).sum())
-        tk, ts = sum(kin.values()), sum(stn.values())
-        totals = (tk, ts)
-        kin = {c: v / tk if tk > 0 else 0.0 for c, v in kin.items()}
-        stn = {c: v / ts if ts > 0 else 0.0 for c, v in stn.items()}
-        total = {c: kin[c] + stn[c] for c in kin}
-        dominant = max(total, key=total.get)
-        disc_e = ay * (b.disc_omega**2 + w2)
-        fams = {}
-        for l, e in zip(np.abs(b.disc_l), disc_e):
-            fams[int(l)] = fams.get(int(l), 0.0) + float(e)
-        te = sum(fams.values())
-        nd = tuple(sorted(((l, e / te) for l, e in fams.items()), key=lambda t: -t[1])[:3]) if te > 0 else ()
-        return ModeParticipation(kin, stn, dominant, nd, totals)
+            kin[c] = w2 * np.real(np.sum(XF[idx].conj() * MX[idx], axis=0))
+            stn[c] = np.real(np.sum(XF[idx].conj() * KX[idx], axis=0))
+        stn["interfaces"] = sum(
+            (spring_values.get(n, 0.0) * np.real(np.sum(X.conj() * (Km @ X), axis=0)) for n, Km in self.springs),
+            np.zeros(X.shape[1]),
+        )
+        kin["interfaces"] = np.zeros(X.shape[1])
+        AY = np.abs(Y) ** 2
+        kin["disc"] = w2 * AY.sum(axis=0)
+        stn["disc"] = (b.disc_omega[:, None] ** 2 * AY).sum(axis=0)
+        ll = np.abs(b.disc_l)
+        families = np.unique(ll)
+        out = []
+        for m in range(X.shape[1]):
+            km = {c: float(v[m]) for c, v in kin.items()}
+            sm = {c: float(v[m]) for c, v in stn.items()}
+            tk, ts = sum(km.values()), sum(sm.values())
+            km = {c: v / tk if tk > 0 else 0.0 for c, v in km.items()}
+            sm = {c: v / ts if ts > 0 else 0.0 for c, v in sm.items()}
+            total = {c: km[c] + sm[c] for c in km}
+            dominant = max(total, key=total.get)
+            disc_e = AY[:, m] * (b.disc_omega**2 + w2[m])
+            fam = [(int(l), float(disc_e[ll == l].sum())) for l in families]
+            te = sum(e for _, e in fam)
+            nd = tuple(sorted(((l, e / te) for l, e in fam), key=lambda t: -t[1])[:3]) if te > 0 else ()
+            out.append(ModeParticipation(km, sm, dominant, nd, (tk, ts)))
+        return out
