@@ -275,6 +275,19 @@ def _cmd_bench(args) -> int:
     return 0
 
 
+def _cmd_fmu_build(args) -> int:
+    from .fmu_export import build_from_config
+
+    cfg = _load(args)
+    say = _say(args.quiet)
+    path, info = build_from_config(cfg, args.output, n_outputs=args.outputs, model_name=args.model_name,
+                                   progress=say, fmi_version=args.fmi)
+    dofs = info.get("projected_dofs", "?")
+    print(f"wrote {path}: FMI {args.fmi}.0 co-simulation, {dofs} projected DOFs, {args.outputs} ranked modes; "
+          f"model {info.get('seconds_total', 0.0):.1f} s, FMU {info['seconds_fmu']:.1f} s")
+    return 0
+
+
 def _plate_dict(plate) -> dict:
     return {
         "inner_radius_m": plate.inner_radius,
@@ -338,6 +351,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="squeal-out")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=_cmd_tune)
+
+    p = sub.add_parser("fmu", help="FMI co-simulation unit (FMU) of the brake model")
+    fsub = p.add_subparsers(dest="fmu_command", required=True, parser_class=_Parser)
+    b = fsub.add_parser("build", help="freeze the projected brake model into an FMU (needs pythonfmu)")
+    b.add_argument("config", nargs="?", help="TOML configuration (default: reference brake, paper's disc and conditions)")
+    b.add_argument("-o", "--output", required=True, metavar="FILE.fmu", help="the FMU to write")
+    b.add_argument("--outputs", type=int, default=20, metavar="N", help="ranked modes among the outputs (default 20)")
+    b.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version: 2 (pythonfmu, default) or 3 (pythonfmu3)")
+    b.add_argument("--model-name", default="SquealBrake", help="modelName / modelIdentifier (default SquealBrake)")
+    b.add_argument("--quiet", action="store_true", help="no progress lines")
+    b.set_defaults(func=_cmd_fmu_build)
 
     p = sub.add_parser("bench", help="benchmarks: speed and memory as ratios against baselines, with the machine")
     p.add_argument("names", nargs="*", help="eigen, stationary, ... or all (default)")

@@ -1,0 +1,443 @@
+"""Build an FMI 2.0 co-simulation FMU of a frozen squeal model with pythonfmu, and fix what pythonfmu leaves out.
+
+:func:`build_fmu` freezes a :class:`~squeal.parametric.ParametricSystem` (its separate mu,
+Omega and spring terms, plus the damping terms at unit ratio) into ``resources/terms.npz``,
+describes the variables in ``resources/interface.json``, packages :mod:`fmu.slave` under a
+module name unique to the frozen model, and then rewrites the ``modelDescription.xml`` that
+pythonfmu 0.7.0 wrote:
+
+* ``UnitDefinitions`` (SI base-unit exponents; display units rpm for rad/s and kHz for Hz) and
+  ``unit`` / ``displayUnit`` / ``min`` / ``max`` on every Real variable (pythonfmu has no units);
+* ``ModelStructure``: ``Outputs`` with ``dependencies=""`` (no direct feed-through: outputs are
+  recomputed in fmi2DoStep) and ``InitialUnknowns`` listing every output, depending on every
+  input and parameter (pythonfmu writes no InitialUnknowns, which fmpy's validation reports);
+* start values written with ``repr`` (shortest round-trip) instead of pythonfmu's ``%.16g``.
+
+Variables are registered with explicit getters and setters and ``nested=False``, so names like
+``mode[1].sigma`` are plain names for pythonfmu instead of attribute paths.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import math
+import re
+import shutil
+import sys
+import tempfile
+import xml.etree.ElementTree as ET
+import zipfile
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+
+from squeal.errors import ParameterError, SquealError
+from squeal.fmu_export import DampingTerms, freeze
+from squeal.parametric import ParametricSystem
+
+__all__ = ["UNITS", "build_fmu", "fix_model_description", "fix_model_description3", "interface", "interface3"]
+
+#: The slave scripts (FMI 2.0 with pythonfmu, FMI 3.0 with pythonfmu3) and the computation they share.
+SLAVE_SOURCE = Path(__file__).with_name("slave.py")
+SLAVE3_SOURCE = Path(__file__).with_name("slave3.py")
+CORE_SOURCE = Path(__file__).with_name("slave_core.py")
+
+#: What the importing Python environment needs (the FMU carries pythonfmu / pythonfmu3 itself).
+RUNTIME_REQUIREMENTS = "numpy>=1.26\nscipy>=1.11\n"
+
+#: Unit name -> (SI base-unit exponents, display units {name: factor}); display = factor * value.
+UNITS = {
+    "1": ({}, {}),
+    "rad/s": ({"rad": 1, "s": -1}, {"rpm": 60.0 / (2.0 * math.pi)}),
+    "Hz": ({"s": -1}, {"kHz": 1e-3}),
+    "1/s": ({"s": -1}, {}),
+    "s": ({"s": 1}, {}),
+    "N/m": ({"kg": 1, "s": -2}, {}),
+    "N.m/rad": ({"kg": 1, "m": 2, "s": -2, "rad": -1}, {}),
+}
+_UNIT_ALIASES = {"N m/rad": "N.m/rad", "Nm/rad": "N.m/rad", "N*m/rad": "N.m/rad", "": "1", "-": "1"}
+_RESERVED = {"mu", "omega", "disc_damping_ratio", "stationary_damping_ratio", "band_low", "band_high",
+             "n_unstable", "n_modes", "max_noise_index", "max_sigma", "dominant_frequency", "mode", "solves",
+             "time", "sigma", "frequency", "noise_index"}  # the last four: FMI 3.0 names
+_IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+
+def _unit(name: str) -> str:
+    u = _UNIT_ALIASES.get(name, name)
+    if u not in UNITS:
+        raise ParameterError(f"unit '{name}' is not one of {sorted(UNITS)} (or {sorted(_UNIT_ALIASES)})")
+    return u
+
+
+def _finite(name: str, value) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a number but found {value!r}") from None
+    if not math.isfinite(v):
+        raise ParameterError(f"{name} must be finite but found {v}")
+    return v
+
+
+def _var(name, role, causality, variability, description, *, start=None, unit=None, display=None,
+         check=(None, None), initial=None, type_="Real", minimum=None, maximum=None):
+    return {"name": name, "role": list(role), "causality": causality, "variability": variability,
+            "initial": initial, "description": description, "start": start, "unit": unit, "displayUnit": display,
+            "check": list(check), "type": type_, "min": minimum, "max": maximum}
+
+
+def interface(system: ParametricSystem, *, n_outputs: int, band_hz, disc_ratio: float | None,
+              stationary_ratio: float | None, spring_units: Mapping[str, str], spring_descriptions: Mapping[str, str],
+              mu: float, omega: float) -> list[dict]:
+    """The variables of the FMU, in value-reference order (inputs, parameters, outputs)."""
+    swap = "modes are ranked anew at every step, so they swap places (and this jumps) when their noise indices cross"
+    v = [
+        _var("mu", ("input", "mu"), "input", "continuous",
+             "friction coefficient mu (>= 0); the friction terms are weighted by d mu with d = sign(omega)",
+             start=mu, unit="1", check=(0.0, None), minimum=0.0),
+        _var("omega", ("input", "omega"), "input", "continuous",
+             "disc speed Omega (rad/s); its sign sets the sliding direction d = sign(Omega)",
+             start=omega, unit="rad/s", display="rpm"),
+    ]
+    for name, value in system.springs:
+        if name in _RESERVED:
+            raise ParameterError(f"spring name '{name}' collides with an FMU variable name")
+        if not _IDENT.match(name):
+            raise ParameterError(f"spring name '{name}' is not an identifier ([A-Za-z_][A-Za-z0-9_]*)")
+        if name == "friction_layer_factor":
+            unit = "1"
+            desc = spring_descriptions.get(name, "factor on the moduli of the friction layer (Table III), dimensionless")
+        else:
+            unit = _unit(spring_units.get(name, "N/m"))
+            desc = spring_descriptions.get(name) or f"interface stiffness '{name}'"
+            desc = f"interface stiffness ({unit}, >= 0): {desc}"
+        v.append(_var(name, ("spring", name), "input", "continuous", desc, start=value, unit=unit,
+                      check=(0.0, None), minimum=0.0))
+    if disc_ratio is not None:
+        v.append(_var("disc_damping_ratio", ("parameter", "disc_damping_ratio"), "parameter", "fixed",
+                      "modal damping ratio xi of every disc mode (2 xi omega_m in C, 2 i xi omega_m l Omega in K); "
+                      "fixed at initialisation", start=disc_ratio, unit="1", check=(0.0, 1.0), initial="exact",
+                      minimum=0.0, maximum=1.0))
+    if stationary_ratio is not None:
+        v.append(_var("stationary_damping_ratio", ("parameter", "stationary_damping_ratio"), "parameter", "fixed",
+                      "modal damping ratio of the stationary parts (pads, calliper, ...); fixed at initialisation",
+                      start=stationary_ratio, unit="1", check=(0.0, 1.0), initial="exact", minimum=0.0, maximum=1.0))
+    lo, hi = band_hz
+    v.append(_var("band_low", ("parameter", "band_low"), "parameter", "fixed",
+                  "lower limit of the frequency band of the outputs (Hz); fixed at initialisation",
+                  start=lo, unit="Hz", check=(0.0, None), initial="exact", minimum=0.0))
+    v.append(_var("band_high", ("parameter", "band_high"), "parameter", "fixed",
+                  "upper limit of the frequency band of the outputs (Hz, >= band_low); fixed at initialisation",
+                  start=hi, unit="Hz", check=(0.0, None), initial="exact", minimum=0.0))
+    out = lambda *a, **k: _var(*a, initial="calculated", **k)
+    v += [
+        out("n_unstable", ("summary", "n_unstable"), "output", "discrete",
+            "number of unstable modes in the band (sigma > 1e-9 |lambda|)", type_="Integer"),
+        out("n_modes", ("summary", "n_modes"), "output", "discrete",
+            "number of modes in the band (one of each conjugate pair, omega > 0); mode[i] with i > n_modes are 0",
+            type_="Integer"),
+        out("max_noise_index", ("summary", "max_noise_index"), "output", "discrete",
+            "largest noise index sigma/|lambda| in the band (0 if the band is empty)", unit="1"),
+        out("max_sigma", ("summary", "max_sigma"), "output", "discrete",
+            "largest growth rate sigma = Re(lambda) in the band (1/s; 0 if the band is empty)", unit="1/s"),
+        out("dominant_frequency", ("summary", "dominant_frequency"), "output", "discrete",
+            "frequency of the unstable mode with the largest noise index (Hz; 0 if no mode is unstable); " + swap,
+            unit="Hz"),
+    ]
+    for i in range(1, n_outputs + 1):
+        rank = (f"; mode[{i}] is the {i}. mode of the band by noise index (descending), then frequency; modes "
+                f"swap places when they cross; 0 if the band has fewer than {i} modes")
+        v += [
+            out(f"mode[{i}].sigma", ("mode", i - 1, "sigma"), "output", "discrete",
+                f"growth rate sigma = Re(lambda) (1/s, > 0: unstable){rank}", unit="1/s"),
+            out(f"mode[{i}].frequency", ("mode", i - 1, "frequency"), "output", "discrete",
+                f"frequency Im(lambda) / 2 pi (Hz){rank}", unit="Hz"),
+            out(f"mode[{i}].noise_index", ("mode", i - 1, "noise_index"), "output", "discrete",
+                f"noise index sigma / |lambda| (> 0: unstable){rank}", unit="1"),
+        ]
+    v.append(_var("solves", ("local", "solves"), "local", "discrete",
+                  "diagnostic: number of eigen solves this instance has made (one per change of the inputs)",
+                  initial="calculated", type_="Integer"))
+    return v
+
+
+def interface3(variables2: list[dict]) -> list[dict]:
+    """The FMI 3.0 variables from the FMI 2.0 ones: ``time``, the same inputs, parameters and
+    summaries, and the ranked modes as the arrays ``sigma``, ``frequency``, ``noise_index``."""
+    n = sum(1 for v in variables2 if v["role"][0] == "mode") // 3
+    v3 = [_var("time", ("time",), "independent", "continuous", "simulation time (s)", unit="s")]
+    v3 += [v for v in variables2 if v["causality"] in ("input", "parameter") or v["role"][0] == "summary"]
+    for i, v in enumerate(v3):
+        if v["name"] == "n_modes":
+            v3[i] = {**v, "description": "number of modes in the band (one of each conjugate pair, omega > 0); "
+                                         "array elements beyond n_modes are 0"}
+    rank = (f"; element i is the i-th mode of the band by noise index (descending), then frequency; modes swap "
+            f"places when they cross; 0 beyond n_modes (N = {n})")
+    v3 += [
+        _var("sigma", ("array", "sigma"), "output", "discrete", f"growth rates sigma = Re(lambda) (1/s){rank}",
+             unit="1/s", initial="calculated"),
+        _var("frequency", ("array", "frequency"), "output", "discrete", f"frequencies Im(lambda) / 2 pi (Hz){rank}",
+             unit="Hz", initial="calculated"),
+        _var("noise_index", ("array", "noise_index"), "output", "discrete",
+             f"noise indices sigma / |lambda| (> 0: unstable){rank}", unit="1", initial="calculated"),
+    ]
+    v3 += [v for v in variables2 if v["role"][0] == "local"]
+    return v3
+
+
+def _unit_definitions(used) -> ET.Element:
+    units = ET.Element("UnitDefinitions")
+    for name in [u for u in UNITS if u in used]:
+        base, display = UNITS[name]
+        u = ET.SubElement(units, "Unit", {"name": name})
+        ET.SubElement(u, "BaseUnit", {k: str(e) for k, e in base.items()})
+        for dname, factor in display.items():
+            ET.SubElement(u, "DisplayUnit", {"name": dname, "factor": repr(factor)})
+    return units
+
+
+def _set_real_attributes(el: ET.Element, v: dict, used: set) -> None:
+    if v["unit"] is not None:
+        el.set("unit", v["unit"])
+        used.add(v["unit"])
+    if v["displayUnit"] is not None:
+        el.set("displayUnit", v["displayUnit"])
+    if v["min"] is not None:
+        el.set("min", repr(float(v["min"])))
+    if v["max"] is not None:
+        el.set("max", repr(float(v["max"])))
+    if v["start"] is not None:
+        el.set("start", repr(float(v["start"])))
+    elif "start" in el.attrib:
+        del el.attrib["start"]
+
+
+def fix_model_description3(xml: bytes, variables: list[dict]) -> bytes:
+    """FMI 3.0: units with display units, min/max, exact starts; Outputs without feed-through, InitialUnknowns."""
+    root = ET.fromstring(xml)
+    mv = root.find("ModelVariables")
+    els = list(mv)
+    if [e.get("name") for e in els] != [v["name"] for v in variables]:
+        raise RuntimeError("pythonfmu3 wrote other variables than the interface describes")
+    used = set()
+    vr = {}
+    for el, v in zip(els, variables):
+        vr[v["name"]] = el.get("valueReference")
+        if v["type"] == "Real":
+            _set_real_attributes(el, v, used)
+    old = root.find("UnitDefinitions")
+    if old is not None:
+        root.remove(old)
+    root.insert(list(root).index(root.find("CoSimulation")) + 1, _unit_definitions(used))
+    old = root.find("ModelStructure")
+    if old is not None:
+        root.remove(old)
+    ms = ET.SubElement(root, "ModelStructure")
+    knowns = " ".join(vr[v["name"]] for v in variables if v["causality"] in ("input", "parameter"))
+    outputs = [v for v in variables if v["causality"] == "output"]
+    for v in outputs:
+        ET.SubElement(ms, "Output", {"valueReference": vr[v["name"]], "dependencies": ""})
+    for v in outputs:
+        ET.SubElement(ms, "InitialUnknown", {"valueReference": vr[v["name"]], "dependencies": knowns})
+    ET.indent(root, space="  ")
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def fix_model_description(xml: bytes, variables: list[dict]) -> bytes:
+    """Add UnitDefinitions, units, min/max, exact start values and a complete ModelStructure."""
+    root = ET.fromstring(xml)
+    by_name = {v["name"]: v for v in variables}
+    mv = root.find("ModelVariables")
+    svs = list(mv)
+    if [sv.get("name") for sv in svs] != [v["name"] for v in variables]:
+        raise RuntimeError("pythonfmu wrote other variables than the interface describes")
+    used = set()
+    for sv in svs:
+        v = by_name[sv.get("name")]
+        sv.set("causality", v["causality"])
+        sv.set("variability", v["variability"])
+        if v["initial"] is not None:
+            sv.set("initial", v["initial"])
+        elif "initial" in sv.attrib:
+            del sv.attrib["initial"]
+        typed = sv[0]
+        if v["type"] == "Real":
+            _set_real_attributes(typed, v, used)
+        elif "start" in typed.attrib and v["start"] is None:
+            del typed.attrib["start"]
+    # UnitDefinitions right after CoSimulation (schema order: CoSimulation, UnitDefinitions, TypeDefinitions, LogCategories)
+    old = root.find("UnitDefinitions")
+    if old is not None:
+        root.remove(old)
+    units = _unit_definitions(used)
+    cs = list(root).index(root.find("CoSimulation"))
+    root.insert(cs + 1, units)
+    # ModelStructure
+    old = root.find("ModelStructure")
+    if old is not None:
+        root.remove(old)
+    ms = ET.SubElement(root, "ModelStructure")
+    index = {v["name"]: i + 1 for i, v in enumerate(variables)}
+    knowns = " ".join(str(index[v["name"]]) for v in variables if v["causality"] in ("input", "parameter"))
+    outputs = [v for v in variables if v["causality"] == "output"]
+    o = ET.SubElement(ms, "Outputs")
+    for v in outputs:
+        ET.SubElement(o, "Unknown", {"index": str(index[v["name"]]), "dependencies": ""})
+    iu = ET.SubElement(ms, "InitialUnknowns")
+    for v in outputs:
+        ET.SubElement(iu, "Unknown", {"index": str(index[v["name"]]), "dependencies": knowns})
+    ET.indent(root, space="  ")
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def _model_identifier(name: str) -> str:
+    if not _IDENT.match(name):
+        raise ParameterError(f"model_name '{name}' must be an identifier ([A-Za-z_][A-Za-z0-9_]*): it names the binary")
+    return name
+
+
+def build_fmu(system: ParametricSystem, path, *, n_outputs: int = 20, band_hz=(0.0, 1.0e6),
+              disc_damping: DampingTerms | None = None, stationary_damping: DampingTerms | None = None,
+              spring_units: Mapping[str, str] | None = None, spring_descriptions: Mapping[str, str] | None = None,
+              mu: float = 0.5, omega: float = 10.0, model_name: str = "SquealBrake",
+              description: str | None = None, fmi_version: int = 2, match_library: bool = True) -> Path:
+    """Freeze *system* and build a co-simulation FMU at *path*; returns the path.
+
+    Parameters
+    ----------
+    system : ParametricSystem
+        The frozen model, e.g. ``model.projected.system`` (any size; the terms are stored as they are).
+    path : str or Path
+        The ``.fmu`` file to write (its folder is created).
+    n_outputs : int
+        N, the number of ranked modes among the outputs (``mode[1..N].*``; arrays of N in FMI 3.0).
+    band_hz : (float, float)
+        Start values of the parameters ``band_low``, ``band_high`` (Hz).
+    disc_damping, stationary_damping : DampingTerms, optional
+        The damping terms at unit ratio (:func:`squeal.fmu_export.brake_damping`); each one given
+        adds the parameter ``disc_damping_ratio`` / ``stationary_damping_ratio`` with its ratio as
+        the start value. Without them the damping stays as frozen in *system*.
+    spring_units : mapping, optional
+        Unit per spring, ``"N/m"`` (default) or ``"N m/rad"``; ``friction_layer_factor`` is "1".
+    spring_descriptions : mapping, optional
+        Text per spring (:func:`squeal.fmu_export.spring_metadata`).
+    mu, omega : float
+        Start values of the inputs mu and omega (rad/s). Spring start values are the system's.
+    model_name : str
+        modelName and modelIdentifier (an identifier: it names the binary).
+    description : str, optional
+        The FMU's description.
+    fmi_version : 2 or 3
+        FMI 2.0 (pythonfmu, scalar outputs ``mode[i].sigma``, ...) or FMI 3.0 (pythonfmu3, array
+        outputs ``sigma[N]``, ``frequency[N]``, ``noise_index[N]``).
+    match_library : bool
+        Solve exactly as :func:`squeal.eigen.spectrum` does (eigenvectors computed and dropped), so
+        the outputs are the library's bit for bit. ``False``: eigenvalues only, about 1.5-2 times
+        faster, equal to the library's to rounding (~1e-14 |lambda|; a growth rate close to 0 can
+        then differ by more than 1e-9 of itself).
+    """
+    if fmi_version not in (2, 3):
+        raise ParameterError(f"fmi_version must be 2 or 3 but found {fmi_version!r}")
+    if not isinstance(system, ParametricSystem):
+        raise ParameterError(f"build_fmu: expected a ParametricSystem, not {type(system).__name__}")
+    if isinstance(n_outputs, bool) or not isinstance(n_outputs, (int, np.integer)) or not 1 <= n_outputs <= 10000:
+        raise ParameterError(f"n_outputs must be an integer in [1, 10000] but found {n_outputs!r}")
+    n_outputs = int(n_outputs)
+    lo, hi = (_finite("band_hz[0]", band_hz[0]), _finite("band_hz[1]", band_hz[1]))
+    if not 0.0 <= lo <= hi:
+        raise ParameterError(f"band_hz must satisfy 0 <= low <= high but found {tuple(band_hz)}")
+    mu = _finite("mu", mu)
+    if mu < 0:
+        raise ParameterError(f"mu must be >= 0 but found {mu}")
+    omega = _finite("omega", omega)
+    name = _model_identifier(model_name)
+    path = Path(path)
+    if path.suffix != ".fmu":
+        raise ParameterError(f"the FMU path must end in .fmu but found '{path}'")
+    for d, what in ((disc_damping, "disc_damping"), (stationary_damping, "stationary_damping")):
+        if d is not None and not isinstance(d, DampingTerms):
+            raise ParameterError(f"{what} must be a DampingTerms (squeal.fmu_export.brake_damping) or None")
+    try:
+        if fmi_version == 3:
+            from pythonfmu3.builder import FmuBuilder
+        else:
+            from pythonfmu.builder import FmuBuilder
+    except ImportError:
+        need = "pythonfmu3==0.3.4" if fmi_version == 3 else "pythonfmu==0.7.0"
+        raise SquealError(f"building an FMI {fmi_version}.0 FMU needs {need} (pip install {need})") from None
+    arrays = freeze(system, disc_damping=disc_damping, stationary_damping=stationary_damping)
+    variables = interface(system, n_outputs=n_outputs, band_hz=(lo, hi),
+                          disc_ratio=None if disc_damping is None else disc_damping.ratio,
+                          stationary_ratio=None if stationary_damping is None else stationary_damping.ratio,
+                          spring_units=dict(spring_units or {}), spring_descriptions=dict(spring_descriptions or {}),
+                          mu=mu, omega=omega)
+    if fmi_version == 3:
+        variables = interface3(variables)
+    npz = io.BytesIO()
+    np.savez(npz, **arrays)
+    npz_bytes = npz.getvalue()
+    source = (SLAVE3_SOURCE if fmi_version == 3 else SLAVE_SOURCE).read_text(encoding="utf-8")
+    core_source = CORE_SOURCE.read_text(encoding="utf-8")
+    spec = {
+        "fmi_version": fmi_version,
+        "model_name": name,
+        "description": description or (f"Complex eigenvalues of a frozen squeal brake model ({system.n} DOFs): "
+                                       f"growth rate, frequency and noise index of {n_outputs} ranked modes"),
+        "n": system.n,
+        "n_outputs": n_outputs,
+        "match_library": bool(match_library),
+        "springs": [s for s, _ in system.springs],
+        "disc_damping_built": 0.0 if disc_damping is None else disc_damping.ratio,
+        "stationary_damping_built": 0.0 if stationary_damping is None else stationary_damping.ratio,
+        "variables": variables,
+    }
+    digest = hashlib.sha256()
+    for part in (npz_bytes, json.dumps(spec, sort_keys=True).encode(), source.encode(), core_source.encode()):
+        digest.update(part)
+    module = f"squeal_fmu{fmi_version}_{digest.hexdigest()[:16]}"
+    spec["module"] = module
+    spec["core_module"] = f"{module}_core"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="squeal_fmu_") as tmp:
+        tmp = Path(tmp)
+        src = tmp / "src"
+        src.mkdir()
+        script = src / f"{module}.py"
+        script.write_text(source, encoding="utf-8")
+        files = [src / "interface.json", src / "terms.npz", src / f"{spec['core_module']}.py", src / "requirements.txt"]
+        files[0].write_text(json.dumps(spec, indent=1), encoding="utf-8")
+        files[1].write_bytes(npz_bytes)
+        files[2].write_text(core_source, encoding="utf-8")
+        files[3].write_text(RUNTIME_REQUIREMENTS, encoding="utf-8")  # for `pythonfmu deploy -f FILE.fmu`
+        out = tmp / "out"
+        out.mkdir()
+        saved_path = list(sys.path)
+        try:
+            if fmi_version == 3:
+                raw = FmuBuilder.build_FMU(script, dest=out, project_files=files)
+            else:
+                raw = FmuBuilder.build_FMU(script, dest=out / f"{name}.fmu", project_files=files)
+        finally:
+            # the builders leave the script folder on sys.path and the modules imported: undo both
+            sys.path[:] = saved_path
+            for m in (module, spec["core_module"]):
+                sys.modules.pop(m, None)
+        _rewrite(Path(raw), path, variables, fix_model_description3 if fmi_version == 3 else fix_model_description)
+    return path
+
+
+def _rewrite(raw: Path, dest: Path, variables: list[dict], fix) -> None:
+    """Copy the FMU with the fixed modelDescription.xml, compressed, atomically."""
+    tmp = dest.with_name(dest.name + ".part")
+    with zipfile.ZipFile(raw) as zin, zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                data = fix(data, variables)
+            if "__pycache__" in item.filename:
+                continue
+            zout.writestr(item.filename, data)
+    shutil.move(tmp, dest)

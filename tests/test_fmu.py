@@ -1,0 +1,647 @@
+"""The FMI 2.0 FMU of a frozen model (issue 6): validation, results against the library, instances, errors, importers."""
+
+import dataclasses
+import json
+import math
+import re
+import subprocess
+import sys
+import zipfile
+from ctypes import byref
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pythonfmu", reason="building FMUs needs pythonfmu")
+fmpy = pytest.importorskip("fmpy", reason="running FMUs needs fmpy")
+
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
+from fmpy.validation import validate_fmu
+from toy import toy_stationary
+
+from fmu import build_fmu
+from squeal import AnnularPlate, InnerEdge
+from squeal.coupling import couple
+from squeal.eigen import spectrum
+from squeal.errors import ParameterError
+from squeal.fmu_export import (
+    DampingTerms,
+    brake_damping,
+    expected_outputs,
+    rank_modes,
+    spring_metadata,
+)
+from squeal.minimal import two_dof
+from squeal.parametric import ParametricSystem, Term
+from squeal.stationary import Damping
+from squeal.stationary.damping import damping_matrix
+
+N_OUT = 6
+BAND = (500.0, 12000.0)
+
+
+def disc_modes(xi):
+    plate = AnnularPlate(0.045, 0.133, 0.012, 1.2e11, 0.211, 7200.0, InnerEdge.clamped(), damping_ratio=xi)
+    return plate.modes(range(1), 4)
+
+
+def toy_brake(stationary_ratio=0.0, disc_ratio=0.0):
+    st = toy_stationary()
+    if stationary_ratio:
+        st = dataclasses.replace(st, damping=Damping("modal", stationary_ratio))
+    return couple(st, disc_modes(disc_ratio), damping=damping_matrix(st))
+
+
+def springy_two_dof() -> ParametricSystem:
+    """The 2-DOF model with a friction-layer factor and a rotational spring (units "1" and N m/rad)."""
+    base = two_dof(c=2.0)
+    K = base.K + (Term(np.diag([1e5, 0.0]), spring="friction_layer_factor"),
+                  Term(np.diag([0.0, 1.0]), spring="pin_rotation"))
+    return ParametricSystem(base.labels, base.M, base.C, K, (("friction_layer_factor", 1.0), ("pin_rotation", 2e4)))
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    """Two FMUs built once: the toy brake (with both damping parameters) and the springy 2-DOF model."""
+    d = tmp_path_factory.mktemp("fmu")
+    brake = toy_brake()
+    disc_d, st_d = brake_damping(brake, disc_modes(0.0))
+    units, descriptions = spring_metadata(brake)
+    toy_path = build_fmu(brake.system, d / "toy.fmu", n_outputs=N_OUT, band_hz=BAND, disc_damping=disc_d,
+                         stationary_damping=st_d, spring_units=units, spring_descriptions=descriptions,
+                         mu=0.3, omega=5.0, model_name="ToyBrake")
+    two = springy_two_dof()
+    two_path = build_fmu(two, d / "two.fmu", n_outputs=2, spring_units={"pin_rotation": "N m/rad"}, mu=0.1, omega=1.0,
+                         model_name="TwoDof")
+    return {"dir": d, "toy": toy_path, "toy_system": brake.system, "disc_d": disc_d, "st_d": st_d,
+            "two": two_path, "two_system": two}
+
+
+class Logged:
+    """The messages of one instance, from the process-wide log below."""
+
+    def __init__(self, instance):
+        self.instance = instance
+
+    @property
+    def messages(self):
+        return [(st, cat, msg) for name, st, cat, msg in _MESSAGES if name == self.instance]
+
+    def text(self):
+        return "\n".join(m for _, _, m in self.messages)
+
+
+# fmpy's logger proxy (fmpy/logging) formats the variadic message in C and forwards it to ONE
+# process-wide Python logger (a static in its C code): the last one registered. So the tests
+# register one logger, once, and keep it alive for the whole process (a collected ctypes
+# callback left in that static crashes the process at the next log message).
+_MESSAGES = []
+
+
+def _log(env, instance, status, category, message):
+    text = message.decode("utf-8", "replace")
+    _MESSAGES.append(((instance or b"").decode(), status, (category or b"").decode(), text))
+    print(f"[{['OK', 'WARNING', 'DISCARD', 'ERROR', 'FATAL', 'PENDING'][status]}] {text}")
+
+
+_CALLBACKS = fmi2CallbackFunctions()
+_CALLBACKS.logger = fmi2CallbackLoggerTYPE(_log)
+_CALLBACKS.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
+_CALLBACKS.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
+from fmpy.logging import addLoggerProxy
+
+addLoggerProxy(byref(_CALLBACKS))
+
+
+class Instance:
+    """An FMU2Slave with name-based access."""
+
+    def __init__(self, path, name, unzipdir):
+        self.md = read_model_description(str(path))
+        self.vars = {v.name: v for v in self.md.modelVariables}
+        name = f"{name}-{len(_MESSAGES)}-{id(self)}"  # unique: messages are told apart by instance name
+        self.log = Logged(name)
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=unzipdir,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+        self.fmu.instantiate(callbacks=_CALLBACKS, loggingOn=True)
+
+    def init(self, **values):
+        self.fmu.setupExperiment(startTime=0.0)
+        self.fmu.enterInitializationMode()
+        self.set(**values)
+        self.fmu.exitInitializationMode()
+
+    def set(self, **values):
+        for k, x in values.items():
+            self.fmu.setReal([self.vars[k].valueReference], [x])
+
+    def get(self, *names):
+        out = {}
+        for n in names:
+            v = self.vars[n]
+            out[n] = (self.fmu.getInteger if v.type == "Integer" else self.fmu.getReal)([v.valueReference])[0]
+        return out
+
+    def outputs(self):
+        return self.get(*[v.name for v in self.md.modelVariables if v.causality == "output"])
+
+    def free(self):
+        self.fmu.freeInstance()
+
+
+_UNZIPPED = {}
+
+
+def unzipped(path) -> str:
+    """The FMU extracted once (simulate_fmu on the folder). Passing the .fmu file itself makes
+    simulate_fmu extract it to a temporary folder each time; with pythonfmu 0.7.0 FMUs such a
+    process sometimes aborts at interpreter exit ("corrupted double-linked list"), see fmu/README.md."""
+    key = str(path)
+    if key not in _UNZIPPED:
+        _UNZIPPED[key] = extract(key)
+    return _UNZIPPED[key]
+
+
+def assert_outputs(got: dict, want: dict, rtol=1e-9):
+    for k, w in want.items():
+        if k in got:
+            g = got[k]
+            assert g == pytest.approx(w, rel=rtol, abs=0.0), f"{k}: FMU {g!r}, library {w!r}"
+
+
+# -- the model description ---------------------------------------------------------------------------
+
+def test_validate_fmu_reports_no_problems(built):
+    assert validate_fmu(str(built["toy"])) == []
+    assert validate_fmu(str(built["two"])) == []
+
+
+def test_variables_units_and_structure(built):
+    md = read_model_description(str(built["toy"]))
+    v = {x.name: x for x in md.modelVariables}
+    inputs = [x.name for x in md.modelVariables if x.causality == "input"]
+    assert inputs == ["mu", "omega", "fluid"]
+    params = [x.name for x in md.modelVariables if x.causality == "parameter"]
+    assert params == ["disc_damping_ratio", "stationary_damping_ratio", "band_low", "band_high"]
+    assert v["mu"].unit == "1" and v["omega"].unit == "rad/s" and v["omega"].displayUnit == "rpm"
+    assert v["fluid"].unit == "N/m" and float(v["fluid"].start) == 1e7
+    assert v["mode[1].sigma"].unit == "1/s" and v["mode[6].frequency"].unit == "Hz"
+    assert v["dominant_frequency"].unit == "Hz" and v["n_unstable"].type == "Integer"
+    assert "swap" in v["mode[1].noise_index"].description and "swap" in v["dominant_frequency"].description
+    assert all(x.description for x in md.modelVariables)
+    units = {u.name: u for u in md.unitDefinitions}
+    assert units["rad/s"].baseUnit.rad == 1 and units["rad/s"].baseUnit.s == -1
+    assert units["rad/s"].displayUnits[0].name == "rpm"
+    assert units["rad/s"].displayUnits[0].factor == pytest.approx(60 / (2 * math.pi))
+    assert units["N/m"].baseUnit.kg == 1 and units["N/m"].baseUnit.s == -2
+    outputs = [x for x in md.modelVariables if x.causality == "output"]
+    assert len(outputs) == 5 + 3 * N_OUT
+    assert [u.variable for u in md.outputs] == outputs
+    assert all(u.dependencies == [] for u in md.outputs)  # no direct feed-through
+    knowns = [x for x in md.modelVariables if x.causality in ("input", "parameter")]
+    assert [u.variable for u in md.initialUnknowns] == outputs
+    assert all(u.dependencies == knowns for u in md.initialUnknowns)
+    two = {x.name: x for x in read_model_description(str(built["two"])).modelVariables}
+    assert two["friction_layer_factor"].unit == "1" and two["pin_rotation"].unit == "N.m/rad"
+
+
+def test_slave_has_unique_module_and_no_squeal(built):
+    names = []
+    for key in ("toy", "two"):
+        with zipfile.ZipFile(built[key]) as z:
+            module = z.read("resources/slavemodule.txt").decode().strip()
+            source = z.read(f"resources/{module}.py").decode()
+            spec = json.loads(z.read("resources/interface.json"))
+            assert "resources/terms.npz" in z.namelist()
+        assert module.startswith("squeal_fmu2_") and spec["module"] == module
+        assert not re.search(r"^[ \t]*(import|from)[ \t]+(squeal|fmu)\b", source, re.MULTILINE)
+        names.append(module)
+    assert names[0] != names[1]
+
+
+def test_fmu_runs_without_squeal(built):
+    """A fresh interpreter in which squeal cannot be imported runs the FMU (it needs numpy and scipy only)."""
+    script = (
+        "import sys\n"
+        "sys.modules['squeal'] = None; sys.modules['fmu'] = None  # any import of them fails\n"
+        "from fmpy import simulate_fmu\n"
+        "from fmpy import extract\n"
+        f"r = simulate_fmu(extract({str(built['two'])!r}), stop_time=0.2, output_interval=0.1,"
+        " output=['n_unstable', 'mode[1].sigma'])\n"
+        "print('OK', r['mode[1].sigma'][-1], flush=True)\n"
+        "import os; os._exit(0)  # skip the interpreter teardown (see unzipped())\n"
+    )
+    run = subprocess.run([sys.executable, "-c", script], check=False, capture_output=True, text=True, timeout=120,
+                         cwd=str(built["dir"]))
+    assert run.returncode == 0, run.stderr
+    want = expected_outputs(built["two_system"], 0.1, 1.0, n_outputs=2)["mode[1].sigma"]
+    assert float(run.stdout.split("OK")[1]) == pytest.approx(want, rel=1e-9)
+
+
+def test_module_name_is_a_hash_of_the_frozen_model(tmp_path):
+    def module(path):
+        with zipfile.ZipFile(path) as z:
+            return z.read("resources/slavemodule.txt").decode().strip()
+
+    a = module(build_fmu(two_dof(), tmp_path / "a.fmu"))
+    b = module(build_fmu(two_dof(), tmp_path / "b.fmu"))
+    c = module(build_fmu(two_dof(k3=1.1e6), tmp_path / "c.fmu"))
+    assert a == b != c
+
+
+# -- results against the library ---------------------------------------------------------------------
+
+def test_simulate_with_input_table_matches_library(built):
+    system = built["toy_system"]
+    # mu ramps 0.3 -> 0.8, Omega steps 5 -> 60 -> -20 rad/s, the fluid spring steps too
+    signals = np.array([(0.0, 0.3, 5.0, 1e7), (0.4, 0.5, 5.0, 1e7), (0.4, 0.5, 60.0, 1e7), (0.7, 0.65, 60.0, 3e7),
+                        (0.7, 0.65, -20.0, 3e7), (1.0, 0.8, -20.0, 3e7)],
+                       dtype=[("time", float), ("mu", float), ("omega", float), ("fluid", float)])
+    md = read_model_description(str(built["toy"]))
+    names = [v.name for v in md.modelVariables if v.causality in ("input", "output")]
+    res = simulate_fmu(unzipped(built["toy"]), stop_time=1.0, output_interval=0.05, input=signals, output=names)
+    assert len(res) >= 20
+    mus = set()
+    for row in res:
+        want = expected_outputs(system, row["mu"], row["omega"], {"fluid": row["fluid"]}, band_hz=BAND, n_outputs=N_OUT)
+        assert_outputs({n: row[n] for n in names}, want)
+        mus.add(float(row["mu"]))
+    assert min(mus) == pytest.approx(0.3) and max(mus) > 0.75
+    assert {round(float(o), 6) for o in res["omega"]} == {5.0, 60.0, -20.0}
+    assert res["n_unstable"].max() > 0  # the toy brake without damping has unstable modes
+
+
+def test_damping_parameters_are_exact(built):
+    """Damping ratios set at initialisation give the brake assembled at those ratios (not only the frozen one)."""
+    xd, xs = 0.02, 0.01
+    res = simulate_fmu(unzipped(built["toy"]), stop_time=0.1, output_interval=0.1,
+                       start_values={"disc_damping_ratio": xd, "stationary_damping_ratio": xs, "mu": 0.7, "omega": 40.0},
+                       output=["mode[1].sigma", "mode[1].frequency", "mode[2].sigma", "max_sigma", "mu"])
+    rebuilt = toy_brake(stationary_ratio=xs, disc_ratio=xd).system
+    want = expected_outputs(rebuilt, 0.7, 40.0, band_hz=BAND, n_outputs=N_OUT)
+    for row in res:
+        for k in ("mode[1].sigma", "mode[1].frequency", "mode[2].sigma", "max_sigma"):
+            assert row[k] == pytest.approx(want[k], rel=1e-9)
+    # and the damping changed the answer
+    frozen = expected_outputs(built["toy_system"], 0.7, 40.0, band_hz=BAND, n_outputs=N_OUT)
+    assert abs(frozen["max_sigma"] - want["max_sigma"]) > 1.0
+
+
+def test_projected_system_with_damping_terms_is_exact():
+    """Projecting the unit-ratio damping with the basis gives the projection of the brake built at the new ratio."""
+    from squeal.fmu_export import with_damping
+    from squeal.subspace import project_modes
+
+    b0, b1 = toy_brake(0.002, 0.001), toy_brake(0.01, 0.02)
+    p0, p1 = project_modes(b0.system, n_modes=30), project_modes(b1.system, n_modes=30)
+    dd, sd = brake_damping(b0, disc_modes(0.001), p0.basis)
+    assert (dd.ratio, sd.ratio) == (0.001, 0.002)
+    pt = p0.system.point(0.6, 20.0)
+    lam0 = spectrum(with_damping(p0.system, dd, 0.02, sd, 0.01).at(pt)).eigenvalues
+    lam1 = spectrum(p1.system.at(pt)).eigenvalues
+    assert np.max(np.abs(lam0 - lam1) / np.abs(lam1)) < 1e-12
+
+
+def test_outputs_valid_after_initialisation_and_recomputed_only_on_change(built):
+    system = built["toy_system"]
+    inst = Instance(built["toy"], "a", extract(str(built["toy"])))
+    try:
+        inst.init(mu=0.55, omega=12.0)
+        assert inst.get("solves")["solves"] == 1
+        assert_outputs(inst.outputs(), expected_outputs(system, 0.55, 12.0, band_hz=BAND, n_outputs=N_OUT))
+        inst.fmu.doStep(0.0, 0.1)
+        inst.set(mu=0.55)  # the same value: nothing to recompute
+        inst.fmu.doStep(0.1, 0.1)
+        assert inst.get("solves")["solves"] == 1
+        inst.set(mu=0.6)
+        assert inst.get("solves")["solves"] == 1  # inputs are taken at the next doStep
+        inst.fmu.doStep(0.2, 0.1)
+        assert inst.get("solves")["solves"] == 2
+        assert_outputs(inst.outputs(), expected_outputs(system, 0.6, 12.0, band_hz=BAND, n_outputs=N_OUT))
+    finally:
+        inst.free()
+
+
+def test_two_instances_and_two_fmus_in_one_process(built):
+    sys_toy, sys_two = built["toy_system"], built["two_system"]
+    a = Instance(built["toy"], "a", extract(str(built["toy"])))
+    b = Instance(built["toy"], "b", extract(str(built["toy"])))
+    c = Instance(built["two"], "c", extract(str(built["two"])))
+    try:
+        a.init(mu=0.3, omega=5.0)
+        b.init(mu=0.8, omega=-30.0)
+        c.init(mu=0.4, omega=1.0)
+        t = 0.0
+        for step in range(3):
+            a.set(mu=0.3 + 0.1 * step)
+            b.set(fluid=1e7 * (step + 1))
+            c.set(mu=0.4 + 0.05 * step, pin_rotation=2e4 * (step + 1))
+            for x in (a, b, c):
+                x.fmu.doStep(t, 0.1)
+            t += 0.1
+            assert_outputs(a.outputs(), expected_outputs(sys_toy, 0.3 + 0.1 * step, 5.0, band_hz=BAND, n_outputs=N_OUT))
+            assert_outputs(b.outputs(), expected_outputs(sys_toy, 0.8, -30.0, {"fluid": 1e7 * (step + 1)}, band_hz=BAND,
+                                                         n_outputs=N_OUT))
+            assert_outputs(c.outputs(), expected_outputs(sys_two, 0.4 + 0.05 * step, 1.0,
+                                                         {"pin_rotation": 2e4 * (step + 1)}, n_outputs=2))
+        assert c.outputs()["n_unstable"] == 1  # the 2-DOF model flutters above mu ~ 0.3
+    finally:
+        for x in (a, b, c):
+            x.free()
+
+
+def test_reset_and_reinitialise(built):
+    system = built["toy_system"]
+    inst = Instance(built["toy"], "r", extract(str(built["toy"])))
+    try:
+        inst.init(mu=0.7, omega=50.0, band_high=8000.0)
+        inst.fmu.doStep(0.0, 0.1)
+        inst.set(band_high=9000.0)  # a fixed parameter after initialisation: refused
+        assert "band_high is a fixed parameter" in inst.log.text()
+        with pytest.raises(FMICallException):
+            inst.fmu.doStep(0.1, 0.1)
+        assert inst.get("band_high")["band_high"] == 8000.0
+        inst.fmu.reset()
+        inst.init(mu=0.4, band_high=9000.0)  # omega back at its start value 5, band_high may change again
+        assert inst.get("omega", "band_high", "solves") == {"omega": 5.0, "band_high": 9000.0, "solves": 1}
+        assert_outputs(inst.outputs(), expected_outputs(system, 0.4, 5.0, band_hz=(BAND[0], 9000.0), n_outputs=N_OUT))
+        inst.fmu.doStep(0.0, 0.1)
+        inst.fmu.terminate()
+    finally:
+        inst.free()
+
+
+# -- bad inputs ---------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("name,value,words", [
+    ("mu", -0.1, "mu must lie in [0.0, inf] but found -0.1"),
+    ("mu", float("nan"), "mu must be finite but found nan"),
+    ("omega", float("inf"), "omega must be finite but found inf"),
+    ("fluid", -1.0, "fluid must lie in [0.0, inf] but found -1.0"),
+])
+def test_bad_inputs_are_refused_with_an_error_status_and_a_message(built, name, value, words):
+    system = built["toy_system"]
+    inst = Instance(built["toy"], "bad", extract(str(built["toy"])))
+    try:
+        inst.init(mu=0.5, omega=10.0)
+        before = inst.get(name)[name]
+        inst.set(**{name: value})  # pythonfmu 0.7.0 cannot return fmi2Error from fmi2SetReal: logged, not taken
+        assert any(s == 3 and words in m for s, _, m in inst.log.messages), inst.log.text()
+        assert inst.get(name)[name] == before
+        with pytest.raises(FMICallException) as err:  # the next step is refused ...
+            inst.fmu.doStep(0.0, 0.1)
+        assert err.value.status == 2  # fmi2Discard
+        assert "step refused" in inst.log.text()
+        out = inst.outputs()  # ... and no output pretends to be valid
+        assert math.isnan(out["max_sigma"]) and math.isnan(out["mode[1].frequency"]) and out["n_modes"] == 0
+        assert inst.get("solves")["solves"] == 1
+        inst.set(**{name: before})  # a valid value lifts the refusal
+        inst.fmu.doStep(0.1, 0.1)
+        assert_outputs(inst.outputs(), expected_outputs(system, 0.5, 10.0, band_hz=BAND, n_outputs=N_OUT))
+        inst.fmu.terminate()
+    finally:
+        inst.free()
+
+
+def test_bad_parameters_are_refused(built):
+    system = built["toy_system"]
+    inst = Instance(built["toy"], "badp", extract(str(built["toy"])))
+    try:
+        inst.init(stationary_damping_ratio=1.5, band_low=-3.0)
+        text = inst.log.text()
+        assert "stationary_damping_ratio must lie in [0.0, 1.0] but found 1.5" in text
+        assert "band_low must lie in [0.0, inf] but found -3.0" in text
+        assert math.isnan(inst.outputs()["mode[1].sigma"])
+        with pytest.raises(FMICallException):
+            inst.fmu.doStep(0.0, 0.1)
+        inst.fmu.reset()
+        inst.init(band_low=9000.0, band_high=8000.0)
+        assert "band_low (9000.0 Hz) must not exceed band_high (8000.0 Hz)" in inst.log.text()
+        with pytest.raises(FMICallException):
+            inst.fmu.doStep(0.0, 0.1)
+        inst.fmu.reset()
+        inst.init()
+        assert_outputs(inst.outputs(), expected_outputs(system, 0.3, 5.0, band_hz=BAND, n_outputs=N_OUT))
+    finally:
+        inst.free()
+
+
+def test_bad_input_in_a_simulation_stops_it_with_the_message(built, capsys):
+    """fmpy ends the simulation at the discarded step: the last row is NaN, the log says why."""
+    signals = np.array([(0.0, 0.3, 5.0, 1e7), (0.5, 0.3, 5.0, 1e7), (0.5, -0.2, 5.0, 1e7), (1.0, -0.2, 5.0, 1e7)],
+                       dtype=[("time", float), ("mu", float), ("omega", float), ("fluid", float)])
+    res = simulate_fmu(unzipped(built["toy"]), stop_time=1.0, output_interval=0.1, input=signals,
+                       output=["mu", "max_sigma", "n_modes"], debug_logging=True)
+    assert res["time"][-1] == pytest.approx(0.5)
+    assert np.all(np.isfinite(res["max_sigma"][:-1])) and np.isnan(res["max_sigma"][-1])
+    assert res["mu"][-1] == 0.3 and res["n_modes"][-1] == 0
+    out = capsys.readouterr().out
+    assert "[ERROR] mu must lie in [0.0, inf] but found -0.2" in out and "step refused" in out
+
+
+def test_numerical_failure_discards_the_step_and_outputs_nan(tmp_path):
+    """M = (1 - d mu) I is singular at mu = 1: the step is discarded, the outputs are NaN, a message says why."""
+    eye = np.eye(2)
+    system = ParametricSystem(("a", "b"), (Term(eye), Term(-eye, mu_power=1)), (Term(0.1 * eye),),
+                              (Term(np.array([[1e6, 1e5], [1e5, 2e6]])),))
+    path = build_fmu(system, tmp_path / "singular.fmu", n_outputs=2, mu=0.2, omega=1.0, model_name="Singular")
+    assert validate_fmu(str(path)) == []
+    inst = Instance(path, "s", extract(str(path)))
+    try:
+        inst.init()
+        assert inst.outputs()["n_modes"] == 2
+        inst.set(mu=1.0)
+        with pytest.raises(FMICallException) as err:
+            inst.fmu.doStep(0.0, 0.1)
+        assert err.value.status == 2  # fmi2Discard
+        assert "eigen solve failed at mu = 1.0" in inst.log.text()
+        out = inst.outputs()
+        assert math.isnan(out["max_sigma"]) and math.isnan(out["mode[1].frequency"]) and out["n_modes"] == 0
+        inst.set(mu=0.3)  # a valid point again
+        inst.fmu.doStep(0.1, 0.1)
+        assert_outputs(inst.outputs(), expected_outputs(system, 0.3, 1.0, n_outputs=2))
+    finally:
+        inst.free()
+
+
+def test_build_refuses_bad_arguments(tmp_path):
+    s = two_dof()
+    with pytest.raises(ParameterError, match="n_outputs"):
+        build_fmu(s, tmp_path / "x.fmu", n_outputs=0)
+    with pytest.raises(ParameterError, match="band_hz"):
+        build_fmu(s, tmp_path / "x.fmu", band_hz=(2000.0, 1000.0))
+    with pytest.raises(ParameterError, match="mu"):
+        build_fmu(s, tmp_path / "x.fmu", mu=-1.0)
+    with pytest.raises(ParameterError, match=".fmu"):
+        build_fmu(s, tmp_path / "x.zip")
+    with pytest.raises(ParameterError, match="model_name"):
+        build_fmu(s, tmp_path / "x.fmu", model_name="no spaces")
+    clash = ParametricSystem(s.labels, s.M, s.C, s.K + (Term(np.eye(2), spring="mu"),), (("mu", 1.0),))
+    with pytest.raises(ParameterError, match="collides"):
+        build_fmu(clash, tmp_path / "x.fmu")
+    with pytest.raises(ParameterError, match="unit"):
+        build_fmu(springy_two_dof(), tmp_path / "x.fmu", spring_units={"pin_rotation": "furlong"})
+    with pytest.raises(ParameterError, match="damping ratio"):
+        DampingTerms(1.5)
+    assert not (tmp_path / "x.fmu").exists()
+
+
+def test_rank_modes_orders_by_noise_index_then_frequency():
+    s = spectrum(two_dof(c=2.0).at(two_dof(c=2.0).point(0.5, 1.0)))
+    out = rank_modes(s, (0.0, 1e6), 3)
+    assert out["n_modes"] == 2 and out["n_unstable"] == 1
+    assert out["mode[1].noise_index"] > 0 > out["mode[2].noise_index"]
+    assert out["dominant_frequency"] == out["mode[1].frequency"]
+    assert out["mode[3].frequency"] == 0.0 and out["mode[3].sigma"] == 0.0
+
+
+# -- a second importer --------------------------------------------------------------------------------
+
+def test_libcosimpy_runs_the_fmu_with_the_same_outputs(built):
+    pytest.importorskip("libcosimpy", reason="libcosimpy is not installed (pip install libcosimpy)")
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimManipulator import CosimManipulator
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    log_output_level(CosimLogLevel.WARNING)
+    system = built["toy_system"]
+    md = read_model_description(str(built["toy"]))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    reals = [n for n in vr if n.startswith("mode[") or n in ("max_sigma", "max_noise_index", "dominant_frequency")]
+    ex = CosimExecution.from_step_size(int(0.1e9))
+    idx = ex.add_local_slave(CosimLocalSlave(fmu_path=str(built["toy"]), instance_name="toy"))
+    obs = CosimObserver.create_last_value()
+    ex.add_observer(obs)
+    man = CosimManipulator.create_override()
+    ex.add_manipulator(man)
+    ex.real_initial_value(idx, vr["mu"], 0.45)
+    ex.real_initial_value(idx, vr["omega"], 25.0)
+    for mu, omega in ((0.45, 25.0), (0.6, 25.0), (0.75, -40.0)):
+        man.slave_real_values(idx, [vr["mu"], vr["omega"]], [mu, omega])
+        assert ex.step()
+        got = dict(zip(reals, obs.last_real_values(idx, [vr[n] for n in reals])))
+        got["n_unstable"], got["n_modes"] = obs.last_integer_values(idx, [vr["n_unstable"], vr["n_modes"]])
+        assert_outputs(got, expected_outputs(system, mu, omega, band_hz=BAND, n_outputs=N_OUT))
+
+
+# -- FMI 3.0 (pythonfmu3) ----------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def built3(tmp_path_factory):
+    pytest.importorskip("pythonfmu3", reason="the FMI 3.0 variant needs pythonfmu3")
+    d = tmp_path_factory.mktemp("fmu3")
+    brake = toy_brake()
+    disc_d, st_d = brake_damping(brake, disc_modes(0.0))
+    path = build_fmu(brake.system, d / "toy3.fmu", n_outputs=N_OUT, band_hz=BAND, disc_damping=disc_d,
+                     stationary_damping=st_d, spring_units=spring_metadata(brake)[0], mu=0.3, omega=5.0,
+                     model_name="ToyBrake3", fmi_version=3)
+    return {"path": path, "system": brake.system}
+
+
+def test_fmi3_validates_with_array_outputs(built3):
+    assert validate_fmu(str(built3["path"])) == []
+    md = read_model_description(str(built3["path"]))
+    assert md.fmiVersion == "3.0"
+    v = {x.name: x for x in md.modelVariables}
+    assert v["time"].causality == "independent"
+    for name, unit in (("sigma", "1/s"), ("frequency", "Hz"), ("noise_index", "1")):
+        assert v[name].causality == "output" and v[name].unit == unit
+        assert [int(d.start) for d in v[name].dimensions] == [N_OUT]
+    assert v["omega"].displayUnit == "rpm" and v["fluid"].unit == "N/m"
+    assert "mode[1].sigma" not in v
+
+
+def test_fmi3_simulation_matches_library(built3):
+    signals = np.array([(0.0, 0.3, 5.0), (0.5, 0.55, 5.0), (0.5, 0.55, 60.0), (1.0, 0.8, 60.0)],
+                       dtype=[("time", float), ("mu", float), ("omega", float)])
+    res = simulate_fmu(unzipped(built3["path"]), stop_time=1.0, output_interval=0.1, input=signals,
+                       output=["mu", "omega", "n_unstable", "max_sigma", "dominant_frequency", "sigma", "frequency",
+                               "noise_index"])
+    assert len(res) >= 10
+    for row in res:
+        want = expected_outputs(built3["system"], row["mu"], row["omega"], band_hz=BAND, n_outputs=N_OUT)
+        got = {"n_unstable": row["n_unstable"], "max_sigma": row["max_sigma"], "dominant_frequency": row["dominant_frequency"]}
+        for i in range(N_OUT):
+            for f in ("sigma", "frequency", "noise_index"):
+                got[f"mode[{i + 1}].{f}"] = row[f][i]
+        assert_outputs(got, want)
+
+
+def test_fmi3_bad_input_makes_the_step_return_fmi3_error(built3):
+    from fmpy.fmi3 import FMU3Slave
+
+    md = read_model_description(str(built3["path"]))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    messages = []
+    fmu = FMU3Slave(guid=md.guid, unzipDirectory=extract(str(built3["path"])),
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="bad3")
+    fmu.instantiate(loggingOn=True, logMessage=lambda env, status, cat, msg: messages.append((status, msg.decode())))
+    try:
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        fmu.setFloat64([vr["mu"]], [-0.5])
+        with pytest.raises(FMICallException) as err:
+            fmu.doStep(0.0, 0.1)
+        assert err.value.status == 3  # fmi3Error
+        assert any(s == 3 and "mu must lie in [0.0, inf] but found -0.5" in m for s, m in messages), messages
+        assert math.isnan(fmu.getFloat64([vr["sigma"]], nValues=N_OUT)[0])
+        fmu.setFloat64([vr["mu"]], [0.5])
+        fmu.doStep(0.1, 0.1)
+        want = expected_outputs(built3["system"], 0.5, 5.0, band_hz=BAND, n_outputs=N_OUT)
+        assert fmu.getFloat64([vr["sigma"]], nValues=N_OUT)[0] == pytest.approx(want["mode[1].sigma"], rel=1e-9)
+        fmu.terminate()
+    finally:
+        fmu.freeInstance()
+
+
+def test_build_from_config_freezes_the_projected_model_with_its_damping(tmp_path):
+    """What `squeal fmu build` does, on an AnalysisModel of the toy brake (the disc of the config matches it)."""
+    from squeal.analysis import AnalysisModel
+    from squeal.config import default_config
+    from squeal.fmu_export import build_from_config, with_damping
+    from squeal.participation import EnergyPartition
+    from squeal.subspace import project_modes
+
+    cfg = default_config()
+    cfg["disc"]["max_nodal_diameters"] = 4
+    cfg["disc"]["nodal_circles"] = [0]
+    brake = toy_brake(stationary_ratio=0.003)
+    proj = project_modes(brake.system, n_modes=30)
+    model = AnalysisModel(brake, proj, EnergyPartition(brake), {})
+    path, info = build_from_config(cfg, tmp_path / "cfg.fmu", n_outputs=4, model=model)
+    assert validate_fmu(str(path)) == [] and info["seconds_fmu"] > 0
+    md = read_model_description(str(path))
+    v = {x.name: x for x in md.modelVariables}
+    assert float(v["stationary_damping_ratio"].start) == 0.003 and float(v["disc_damping_ratio"].start) == 0.0
+    assert float(v["band_low"].start) == cfg["analysis"]["band_hz"][0]
+    assert float(v["mu"].start) == cfg["analysis"]["friction_coefficient"][0]
+    res = simulate_fmu(unzipped(path), stop_time=0.1, output_interval=0.1, start_values={"stationary_damping_ratio": 0.01},
+                       output=["mu", "omega", "mode[1].sigma", "mode[2].frequency", "max_sigma"])
+    _, sd = brake_damping(brake, disc_modes(0.0), proj.basis)
+    want = expected_outputs(with_damping(proj.system, stationary_damping=sd, stationary_ratio=0.01), res["mu"][-1],
+                            res["omega"][-1], band_hz=tuple(cfg["analysis"]["band_hz"]), n_outputs=4)
+    for k in ("mode[1].sigma", "mode[2].frequency", "max_sigma"):
+        assert res[k][-1] == pytest.approx(want[k], rel=1e-9)
+
+
+def test_fast_eigenvalues_only_agree_to_rounding(built, tmp_path):
+    """match_library=False solves for eigenvalues only: equal to the library's to ~1e-14 |lambda|."""
+    path = build_fmu(built["toy_system"], tmp_path / "fast.fmu", n_outputs=N_OUT, band_hz=BAND, mu=0.6, omega=30.0,
+                     match_library=False, model_name="Fast")
+    res = simulate_fmu(unzipped(path), stop_time=0.1, output_interval=0.1,
+                       output=["mu", "omega"] + [f"mode[{i}].{f}" for i in range(1, N_OUT + 1) for f in ("sigma", "frequency")])
+    want = expected_outputs(built["toy_system"], 0.6, 30.0, band_hz=BAND, n_outputs=N_OUT)
+    for i in range(1, N_OUT + 1):
+        scale = abs(complex(want[f"mode[{i}].sigma"], 2 * math.pi * want[f"mode[{i}].frequency"]))
+        assert abs(res[f"mode[{i}].sigma"][-1] - want[f"mode[{i}].sigma"]) < 1e-12 * scale
+        assert res[f"mode[{i}].frequency"][-1] == pytest.approx(want[f"mode[{i}].frequency"], rel=1e-12)
