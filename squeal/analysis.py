@@ -173,8 +173,9 @@ def build_model(cfg: dict, *, projected: bool | None = None, progress=None) -> A
     if use_proj:
         say("projection basis")
         t = time.perf_counter()
-        cut = cfg["analysis"]["projection_cutoff_hz"] or 2.0 * band_hi
-        proj = project_modes(brake.system, cutoff_hz=cut)
+        cut = cfg["analysis"]["projection_cutoff_hz"] or 1.2 * band_hi
+        ref = brake.system.point(cfg["analysis"]["friction_coefficient"][0], cfg["analysis"]["disc_speeds"][-1])
+        proj = project_modes(brake.system, cutoff_hz=cut, enrich_at=ref)
         info["projected_dofs"] = proj.basis.shape[1]
         info["seconds_projection"] = time.perf_counter() - t
     info["seconds_total"] = time.perf_counter() - t0

@@ -88,7 +88,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "stationary_damping_ratio": _f(0.001, "modal damping ratio of the stationary parts", 0.0, 1.0),
         "band_hz": Key(list, [500.0, 10000.0], "[low, high] frequency band reported (Hz)", item=float, low=0.0, high=1e6, length=2),
         "solver": Key(str, "full", "full solve, or projection onto the mu = 0 modes", choices=("full", "projected")),
-        "projection_cutoff_hz": _f(0.0, "projected solver: basis modes up to this frequency (Hz); 0: 2 x band top", 0.0, None),
+        "projection_cutoff_hz": _f(0.0, "projected solver: real modes up to this frequency (Hz), plus the complex modes of the first (mu, last Omega) below it; 0: 1.2 x band top", 0.0, None),
     },
 }
 
