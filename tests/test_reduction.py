@@ -28,7 +28,7 @@ from squeal.stationary import linsolve
 from squeal.stationary.damping import complex_stiffness_factor, damping_matrix
 from squeal.stationary.importing import cylindrical_rotation
 from squeal.stationary.linsolve import factorize, pardiso_available, positive_definite
-from squeal.stationary.reduction import boundary_dofs, craig_bampton
+from squeal.stationary.reduction import boundary_dofs, craig_bampton, generalised_coordinates, low_rank_factor
 
 BAND_TOP = 10e3
 
@@ -83,6 +83,123 @@ def eig_hz(model: StationaryModel, values=None) -> np.ndarray:
     return np.sqrt(np.clip(lam, 0, None)) / (2 * math.pi)
 
 
+def _hex_block(x, y, z, n, E, nu, rho, layer_below=None):
+    """A scikit-fem hex8 block: mesh, basis, K (without the layer), K of the layer (elements below z = layer_below), M."""
+    mesh = skfem.MeshHex.init_tensor(*(np.linspace(a, b, k + 1) for (a, b), k in zip((x, y, z), n)))
+    e = skfem.ElementVector(skfem.ElementHex1())
+    basis = skfem.Basis(mesh, e)
+    form = linear_elasticity(*lame_parameters(E, nu))
+
+    @skfem.BilinearForm
+    def mass(u, v, w):
+        return rho * (u[0] * v[0] + u[1] * v[1] + u[2] * v[2])
+
+    M = skfem.asm(mass, basis).tocsr()
+    if layer_below is None:
+        K = skfem.asm(form, basis).tocsr()
+        return mesh, basis, K, sps.csr_matrix(K.shape), M
+    low = mesh.p[2, mesh.t].mean(axis=0) < layer_below
+    K = skfem.asm(form, skfem.Basis(mesh, e, elements=np.flatnonzero(~low))).tocsr()
+    KL = skfem.asm(form, skfem.Basis(mesh, e, elements=np.flatnonzero(low))).tocsr()
+    return mesh, basis, K, KL, M
+
+
+def two_blocks(coarse=False, k_z=1e9, k_theta=1e7, k_r=1e7, k_mount=1e8, layer=1.0):
+    """A pad block on a calliper plate, joined by area-averaged (RBE3-like) springs.
+
+    Pad: r 90..130 mm, y -30..30 mm, z 6..16 mm, E = 20 GPa, 2500 kg/m^3, 8 x 12 x 4 hex8 (half
+    in x and y with *coarse*); its bottom element layer (z < 8.5 mm) is the term
+    ``layer_factor`` (a friction layer: rank ~700, a projected spring), every other node of its
+    bottom face a contact node (35; 12 coarse). Calliper: steel plate r 85..135, y -50..50,
+    z 18..26 mm, 10 x 20 x 2 hex8, separate nodes. Springs, each ``G G^T`` with columns
+    ``sum_n w_n m(x_n) e_(n,d)`` (w: trapezoidal area weights of a face, sum 1; m a monomial of
+    the face coordinates about its centroid):
+
+    ``pad_calliper_z`` (pad top minus the calliper face under it, z: 1, rho, s: rank 3),
+    ``pad_calliper_theta`` (theta: 1, rho: rank 2), ``pad_calliper_r`` (r: 1, rank 1) and
+    ``mount`` (calliper top to ground, r/theta/z x 1, rho, s: rank 9). Total rank 15.
+    """
+    c = 2 if coarse else 1
+    pad = _hex_block((0.09, 0.13), (-0.03, 0.03), (0.006, 0.016), (8 // c, 12 // c, 4), 2e10, 0.3, 2500.0, layer_below=0.0085)
+    cal = _hex_block((0.085, 0.135), (-0.05, 0.05), (0.018, 0.026), (10 // c, 20 // c, 2), 2.1e11, 0.3, 7850.0)
+    dof_node, dof_dir, pts = [], [], []
+    off = 0
+    for mesh, basis, K, _, _ in (pad, cal):
+        nn = mesh.p.shape[1]
+        dn = np.empty(K.shape[0], dtype=int)
+        dd = np.empty(K.shape[0], dtype=object)
+        for d, name in enumerate("xyz"):
+            dn[basis.nodal_dofs[d]] = np.arange(nn) + 1 + off
+            dd[basis.nodal_dofs[d]] = name
+        dof_node.append(dn)
+        dof_dir.append(dd)
+        pts.append(mesh.p)
+        off += nn
+    K, KL, M = (sps.block_diag([blk[i] for blk in (pad, cal)]).tocsr() for i in (2, 3, 4))
+    dof_node = np.concatenate(dof_node)
+    X, Y, Z = np.hstack(pts)
+    nodes = Nodes(np.arange(X.size) + 1, np.hypot(X, Y), np.arctan2(Y, X), Z)
+    T, dirs = cylindrical_rotation(dof_node, list(np.concatenate(dof_dir)), nodes)
+    K, KL, M = (((T.T @ A @ T + (T.T @ A @ T).T) / 2).tocsr() for A in (K, KL, M))
+    n = K.shape[0]
+    lookup = {(int(a), b): i for i, (a, b) in enumerate(zip(dof_node, dirs))}
+    on_pad = np.arange(X.size) < pad[0].p.shape[1]
+    R, S = np.hypot(X, Y), np.hypot(X, Y) * np.arctan2(Y, X)
+
+    def trapezoid(v):
+        u = np.unique(np.round(v, 9))
+        w = np.zeros(u.size)
+        w[:-1] += np.diff(u) / 2
+        w[1:] += np.diff(u) / 2
+        return w[np.searchsorted(u, np.round(v, 9))]
+
+    def face(sel):
+        ids = np.flatnonzero(sel)
+        w = trapezoid(X[ids]) * trapezoid(Y[ids])
+        return ids, w / w.sum()
+
+    def columns(ids, w, directions, monomials, centre):
+        L = 0.02
+        mono = {"1": np.ones(ids.size), "rho": (R[ids] - centre[0]) / L, "s": (S[ids] - centre[1]) / L}
+        out = np.zeros((n, len(directions) * len(monomials)))
+        for j, (d, mname) in enumerate((d, mname) for d in directions for mname in monomials):
+            out[[lookup[(int(i) + 1, d)] for i in ids], j] = w * mono[mname]
+        return out
+
+    top, wt = face(on_pad & np.isclose(Z, 0.016))
+    under, wu = face(~on_pad & np.isclose(Z, 0.018) & (X >= 0.09 - 1e-9) & (X <= 0.13 + 1e-9) & (np.abs(Y) <= 0.03 + 1e-9))
+    centre = (wt @ R[top], wt @ S[top])
+
+    def pair(directions, monomials):
+        return columns(top, wt, directions, monomials, centre) - columns(under, wu, directions, monomials, centre)
+
+    ctop, wc = face(~on_pad & np.isclose(Z, 0.026))
+    mount = columns(ctop, wc, ("r", "theta", "z"), ("1", "rho", "s"), (wc @ R[ctop], wc @ S[ctop]))
+
+    def spring(name, value, G, what):
+        G = sps.csr_matrix(G)
+        return Spring(name, value, (G @ G.T).tocsr(), description=what)
+
+    springs = (
+        spring("pad_calliper_z", k_z, pair(("z",), ("1", "rho", "s")), "pad top to calliper, z"),
+        spring("pad_calliper_theta", k_theta, pair(("theta",), ("1", "rho")), "pad top to calliper, theta"),
+        spring("pad_calliper_r", k_r, pair(("r",), ("1",)), "pad top to calliper, r"),
+        spring("mount", k_mount, mount, "calliper top to ground"),
+        Spring("layer_factor", layer, KL, unit="1", description="bottom element layer of the pad"),
+    )
+    step = 0.005 * c
+    ix, iy = np.rint((X - 0.09) / step).astype(int), np.rint((Y + 0.03) / step).astype(int)
+    contact = np.flatnonzero(on_pad & np.isclose(Z, 0.006) & (ix % 2 == 0) & (iy % 2 == 0)) + 1
+    contacts = Contacts(contact, np.ones(contact.size, dtype=int), ("pad",) * contact.size)
+    comp = tuple("pad" if on_pad[nd - 1] else "calliper" for nd in dof_node)
+    return StationaryModel(M, K, springs, Damping(), nodes, dof_node, dirs, contacts, dof_component=comp, name="two_blocks")
+
+
+def sparse_hz(model: StationaryModel, values=None, k=30) -> np.ndarray:
+    lam = spla.eigsh(model.stiffness_matrix(values), k=k, M=model.mass, sigma=0.0, return_eigenvectors=False)
+    return np.sqrt(np.sort(lam)) / (2 * math.pi)
+
+
 @pytest.fixture(scope="module")
 def bar():
     return bar_model()
@@ -101,8 +218,34 @@ def reduced(bar):
 
 
 @pytest.fixture(scope="module")
+def reduced_physical(bar):
+    return craig_bampton(bar, cutoff_hz=3.5 * BAND_TOP, boundary_springs="physical")
+
+
+@pytest.fixture(scope="module")
 def small():
     return bar_model(nx=2, ny=12, nz=1)
+
+
+@pytest.fixture(scope="module")
+def blocks():
+    return two_blocks()
+
+
+@pytest.fixture(scope="module")
+def blocks_coarse():
+    return two_blocks(coarse=True)
+
+
+@pytest.fixture(scope="module")
+def blocks_hz(blocks):
+    return sparse_hz(blocks)
+
+
+@pytest.fixture(scope="module")
+def blocks_reduced(blocks):
+    # 3.5 x the band top: see test_two_blocks_frequencies_within_half_a_percent_below_10_khz
+    return craig_bampton(blocks, cutoff_hz=3.5 * BAND_TOP)
 
 
 # ------------------------------------------------------------------------------ reduction
@@ -143,31 +286,54 @@ def test_changing_a_spring_in_the_reduced_model_equals_reducing_the_rebuilt_mode
     assert np.max(np.abs(a - eig_hz(reduced.model)) / a) > 1e-3
 
 
-def test_boundary_holds_contact_and_spring_dofs(bar, reduced):
-    b = set(reduced.boundary.tolist())
+def test_boundary_holds_contact_and_spring_dofs(bar, reduced_physical):
+    """boundary_springs="physical" (the behaviour before the generalised boundary)."""
+    res = reduced_physical
+    b = set(res.boundary.tolist())
     for idx in bar.contact_dofs():
         assert set(idx.tolist()) <= b
     for s in bar.springs:
         rows = np.unique(sps.coo_matrix(s.matrix).row)
         assert rows.size and set(rows.tolist()) <= b
     assert len(b) == 3 * len(bar.contacts) + 12 + 9  # 4 pins x 3, 9 piston nodes x z
-    assert np.array_equal(reduced.boundary, boundary_dofs(bar))
-    assert set(reduced.interior.tolist()).isdisjoint(b) and len(b) + reduced.interior.size == bar.n
+    assert res.n_boundary == len(b) and res.n_generalised == 0 and res.pivots.size == 0 and res.coordinate_change is None
+    assert np.array_equal(res.boundary, boundary_dofs(bar))
+    assert set(res.interior.tolist()).isdisjoint(b) and len(b) + res.interior.size == bar.n
+    assert res.spring_treatment == {"mount": "physical", "piston": "physical"} and res.projected_springs == ()
 
 
-def test_reduced_model_labels_and_expansion(bar, reduced):
-    r, nb, nq = reduced.model, reduced.boundary.size, reduced.n_modes
-    assert r.n == nb + nq
-    assert np.array_equal(r.dof_node[:nb], bar.dof_node[reduced.boundary])
-    assert r.dof_direction[:nb] == tuple(bar.dof_direction[k] for k in reduced.boundary)
-    assert r.dof_component[:nb] == tuple(bar.dof_component[k] for k in reduced.boundary)
-    assert np.all(r.dof_node[nb:] == -1) and set(r.dof_direction[nb:]) == {"q"} and set(r.dof_component[nb:]) == {"modal"}
+def test_generalised_boundary_of_diagonal_springs_is_the_spring_dofs(bar, reduced):
+    """The bar's springs are diagonal (unit vectors): each g coordinate is one spring DOF, the pivots are those DOFs."""
+    res = reduced
+    assert res.boundary_springs == "generalised"
+    assert np.array_equal(res.boundary, np.sort(np.concatenate(bar.contact_dofs())))
+    spring_dofs = np.unique(np.concatenate([np.unique(sps.coo_matrix(s.matrix).row) for s in bar.springs]))
+    assert np.array_equal(res.pivots, spring_dofs)
+    assert res.spring_ranks == {"mount": 12, "piston": 9} and res.exact_springs == ("mount", "piston")
+    assert res.n_boundary == 3 * len(bar.contacts) + 21 and res.generalised_springs == ("mount",) * 12 + ("piston",) * 9
+    parts = np.concatenate([res.boundary, res.pivots, res.interior])
+    assert np.array_equal(np.sort(parts), np.arange(bar.n))
+    # same subspace as the physical boundary: the same reduced frequencies
+    phys = craig_bampton(bar, cutoff_hz=35e3, boundary_springs="physical")
+    assert np.allclose(eig_hz(res.model), eig_hz(phys.model), rtol=1e-9)
+
+
+@pytest.mark.parametrize("which", ["reduced", "reduced_physical"])
+def test_reduced_model_labels_and_expansion(bar, which, request):
+    res = request.getfixturevalue(which)
+    r, nb, ng, nq = res.model, res.boundary.size, res.n_generalised, res.n_modes
+    assert r.n == nb + ng + nq == res.n_boundary + nq
+    assert np.array_equal(r.dof_node[:nb], bar.dof_node[res.boundary])
+    assert r.dof_direction[:nb] == tuple(bar.dof_direction[k] for k in res.boundary)
+    assert r.dof_component[:nb] == tuple(bar.dof_component[k] for k in res.boundary)
+    assert np.all(r.dof_node[nb:] == -1) and set(r.dof_direction[nb:]) == {"q"}
+    assert r.dof_component[nb:] == ("interface",) * ng + ("modal",) * nq
     # contact DOFs of the reduced model point at the same node/direction
     for full_idx, red_idx in zip(bar.contact_dofs(), r.contact_dofs()):
-        assert np.array_equal(reduced.boundary[red_idx], full_idx)
+        assert np.array_equal(res.boundary[red_idx], full_idx)
     T = r.expansion
     assert T.shape == (bar.n, r.n)
-    assert np.array_equal(T[reduced.boundary], np.eye(nb, r.n))
+    assert np.array_equal(T[res.boundary], np.eye(nb, r.n))
     assert r.full_dof_component == bar.dof_component
     assert r.full_mass is bar.mass and r.full_stiffness is bar.stiffness
     # the reduced matrices are T^T M T and T^T K0 T
@@ -175,15 +341,27 @@ def test_reduced_model_labels_and_expansion(bar, reduced):
     Kt = T.T @ (bar.stiffness @ T)
     assert np.max(np.abs(Mt - r.mass.toarray())) < 1e-9 * np.abs(Mt).max()
     assert np.max(np.abs(Kt - r.stiffness.toarray())) < 1e-8 * np.abs(Kt).max()
-    assert np.allclose(r.mass.toarray()[nb:, nb:], np.eye(nq), atol=1e-12)
+    assert np.allclose(r.mass.toarray()[nb + ng :, nb + ng :], np.eye(nq), atol=1e-12)
 
 
-def test_reduced_spring_terms_are_the_boundary_blocks(bar, reduced):
-    nb = reduced.boundary.size
+def test_reduced_spring_terms_are_the_boundary_blocks(bar, reduced_physical):
+    res = reduced_physical
+    nb = res.boundary.size
+    for s_full, s_red in zip(bar.springs, res.model.springs):
+        assert (s_full.name, s_full.value, s_full.unit) == (s_red.name, s_red.value, s_red.unit)
+        Sr = s_red.matrix.toarray()
+        assert np.array_equal(Sr[:nb, :nb], s_full.matrix[res.boundary][:, res.boundary].toarray())
+        assert not Sr[nb:].any() and not Sr[:, nb:].any()
+
+
+def test_generalised_spring_terms_are_t_k_t_on_the_boundary(bar, reduced):
+    nb = reduced.n_boundary
+    T = reduced.model.expansion
     for s_full, s_red in zip(bar.springs, reduced.model.springs):
         assert (s_full.name, s_full.value, s_full.unit) == (s_red.name, s_red.value, s_red.unit)
         Sr = s_red.matrix.toarray()
-        assert np.array_equal(Sr[:nb, :nb], s_full.matrix[reduced.boundary][:, reduced.boundary].toarray())
+        St = T.T @ (s_full.matrix @ T)
+        assert np.max(np.abs(Sr - St)) < 1e-12 * np.abs(St).max()
         assert not Sr[nb:].any() and not Sr[:, nb:].any()
 
 
@@ -199,7 +377,8 @@ def test_n_modes_and_extra_boundary(small):
     assert res.n_modes == 7 and res.cutoff_hz is None
     assert small.dof(node, "theta") in res.boundary and 5 in res.boundary
     guyan = craig_bampton(small, n_modes=0)
-    assert guyan.model.n == guyan.boundary.size
+    assert guyan.model.n == guyan.n_boundary == guyan.boundary.size + guyan.n_generalised
+    assert craig_bampton(small, n_modes=0, boundary_springs="physical").model.n == boundary_dofs(small).size
 
 
 def test_solvers_agree(small):
@@ -230,6 +409,14 @@ def test_reduction_refusals(small):
         craig_bampton(small, boundary=[small.n])
     with pytest.raises(ParameterError, match="not one of"):
         craig_bampton(small, solver="pardsio")
+    with pytest.raises(ParameterError, match="did you mean 'physical'"):
+        craig_bampton(small, boundary_springs="physcal")
+    with pytest.raises(ParameterError, match="unknown stiffness 'mont'"):
+        craig_bampton(small, physical_springs=("mont",))
+    with pytest.raises(ParameterError, match="only with boundary_springs='generalised'"):
+        craig_bampton(small, physical_springs="mount", boundary_springs="physical")
+    with pytest.raises(ParameterError, match="max_spring_rank"):
+        craig_bampton(small, max_spring_rank=-1)
     # a node held by nothing: K_ii is singular
     n = small.n
     K = small.stiffness.tolil()
@@ -240,6 +427,213 @@ def test_reduction_refusals(small):
     for solver in ["splu"] + (["pardiso"] if pardiso_available() else []):
         with pytest.raises(ParameterError, match="K_ii"):
             craig_bampton(loose, solver=solver)
+
+
+# ------------------------------------------------------------------------------ generalised boundary
+def test_low_rank_factor_reconstructs_the_spring():
+    rng = np.random.default_rng(3)
+    n = 300
+    cols = []
+    for rows in (np.arange(10, 40), np.arange(100, 180), np.arange(250, 260)):  # three patches
+        for _ in range(3):
+            g = np.zeros(n)
+            g[rows] = rng.standard_normal(rows.size)
+            cols.append(g)
+    G0 = np.array(cols).T
+    K = sps.csr_matrix(G0 @ np.diag(rng.uniform(0.5, 2.0, 9)) @ G0.T)
+    G, w = low_rank_factor(K)
+    assert G.shape == (n, 9) and w.shape == (9,) and np.all(w > 0)
+    assert np.allclose((G @ sps.diags(w) @ G.T).toarray(), K.toarray(), atol=1e-12 * abs(K).max())
+    assert np.allclose((G.T @ G).toarray(), np.eye(9), atol=1e-12)
+    # each column lies in one patch
+    assert all(np.ptp(G[:, j].nonzero()[0]) < 80 for j in range(9))
+    # a block above max_support: randomised range finder, the same factor
+    G2, w2 = low_rank_factor(K, max_support=20, max_rank=12)
+    assert np.allclose(np.sort(w2), np.sort(w), rtol=1e-10)
+    assert np.allclose((G2 @ sps.diags(w2) @ G2.T).toarray(), K.toarray(), atol=1e-11 * abs(K).max())
+    assert low_rank_factor(K, max_rank=8) is None and low_rank_factor(K, max_rank=9) is not None
+    assert low_rank_factor(K, max_support=20, max_rank=8) is None
+    with pytest.raises(ParameterError, match="max_support"):
+        low_rank_factor(K, max_support=20)
+    with pytest.raises(ParameterError, match="positive semi-definite"):
+        low_rank_factor(-K + sps.identity(n) * 1e-3)
+    G0, w0 = low_rank_factor(sps.csr_matrix((n, n)))
+    assert G0.shape == (n, 0) and w0.size == 0
+
+
+def test_two_blocks_boundary_is_contacts_plus_total_spring_rank(blocks, blocks_reduced):
+    """(a) boundary = 3 x contacts (physical) + the total rank of the exact springs (g coordinates)."""
+    res = blocks_reduced
+    assert res.spring_ranks == {"pad_calliper_z": 3, "pad_calliper_theta": 2, "pad_calliper_r": 1, "mount": 9}
+    assert res.exact_springs == ("pad_calliper_z", "pad_calliper_theta", "pad_calliper_r", "mount")
+    assert res.projected_springs == ("layer_factor",) and res.spring_treatment["layer_factor"] == "projected"
+    assert res.n_generalised == 15 and res.pivots.size == 15
+    assert res.n_boundary == 3 * len(blocks.contacts) + 15 == 120
+    assert np.array_equal(res.boundary, np.sort(np.concatenate(blocks.contact_dofs())))
+    # the physical boundary would hold every patch DOF and the whole layer
+    assert boundary_dofs(blocks).size > 2000
+    # the layer touches interior DOFs: allowed for a projected spring
+    assert np.intersect1d(np.unique(sps.coo_matrix(blocks.spring("layer_factor").matrix).row), res.interior).size > 100
+    # exact springs act on the boundary only; the projected one is dense
+    nb = res.n_boundary
+    for s in res.model.springs:
+        S = s.matrix.toarray()
+        if s.name in res.exact_springs:
+            assert not S[nb:].any() and not S[:, nb:].any()
+        else:
+            assert np.abs(S[nb:, nb:]).max() > 0
+
+
+def test_two_blocks_changing_an_exact_spring_equals_reducing_the_rebuilt_model(blocks, blocks_reduced):
+    """(b) the exact springs stay separate: new values in the reduced model = reducing the rebuilt model."""
+    new = dict(pad_calliper_z=3e9, pad_calliper_theta=5e6, mount=2e7)
+    a = eig_hz(blocks_reduced.model.with_springs(**new))
+    b = eig_hz(craig_bampton(blocks.with_springs(**new), cutoff_hz=35e3).model)
+    assert np.max(np.abs(a - b) / b) < 1e-8
+    assert np.max(np.abs(a - eig_hz(blocks_reduced.model)) / a) > 1e-2
+
+
+def test_two_blocks_frequencies_within_half_a_percent_below_10_khz(blocks, blocks_hz, blocks_reduced):
+    """(c) below 10 kHz within 0.5 % of the full model, cut-off 35 kHz.
+
+    The generalised boundary holds the calliper plate only through averaged coordinates, so its
+    fixed-interface modes start low (7.9 kHz) and more of the dynamics lives in them than with
+    a physical boundary of every patch DOF: with the default 25 kHz (8 modes) the 7.8 kHz mode
+    is 3.3 % high; 35 kHz (18 modes) gives 0.35 %, 60 kHz (60 modes) 0.035 %.
+    """
+    sel = blocks_hz < BAND_TOP
+    assert sel.sum() >= 12
+    fr = eig_hz(blocks_reduced.model)[: sel.sum()]
+    err = (fr - blocks_hz[sel]) / blocks_hz[sel]
+    assert np.all(err > -1e-9), "a reduced frequency lies below the full one"
+    assert err.max() < 0.005, f"max error {100 * err.max():.3f} %"
+
+
+def test_two_blocks_projected_spring_is_a_galerkin_projection(blocks):
+    """(d) the projected term (the friction layer) is exact at its value of the reduction, not elsewhere.
+
+    Cut-off 60 kHz, so that the truncation error (0.035 % at factor 1, 0.035 % for the model
+    reduced at factor 2) does not hide the projection error. Measured, layer factor changed in
+    the model reduced at factor 1 against the full model below 10 kHz: x2 0.79 %, x0.5 0.45 %
+    (35 kHz cut-off: 1.32 % and 1.06 %; 100 kHz: 0.35 % and 0.27 %). This layer is a quarter of
+    the pad's thickness and sets its 6.7 kHz and 7.8 kHz modes (which move to 7.6 and 8.9 kHz
+    at x2). On the default reference brake the same change costs 0.09 % against the brake
+    reduced again at factor 2. The bounds below are the measured values plus ~50 %: they fail
+    when the projection gets worse, and the lower bound shows the error is real. With
+    ``physical_springs=("layer_factor",)`` the layer is exact at every factor.
+    """
+    res = craig_bampton(blocks, cutoff_hz=60e3)
+    errors = {}
+    for factor in (1.0, 2.0, 0.5):
+        ref = sparse_hz(blocks, dict(layer_factor=factor))
+        sel = ref < BAND_TOP
+        got = eig_hz(res.model, dict(layer_factor=factor))[: sel.sum()]
+        errors[factor] = np.max(np.abs(got - ref[sel]) / ref[sel])
+        # Galerkin: the frequencies are upper bounds
+        assert np.all(got >= ref[sel] * (1 - 1e-9))
+    assert errors[1.0] < 5e-4
+    assert 2e-3 < errors[2.0] < 0.012
+    assert 1e-3 < errors[0.5] < 0.007
+
+
+def test_a_physical_spring_is_exact_at_any_value(blocks_coarse):
+    """``physical_springs``: the layer's DOFs on the boundary, exact at every factor (and a bigger boundary)."""
+    kw = dict(cutoff_hz=35e3, physical_springs=("layer_factor",))
+    res = craig_bampton(blocks_coarse, **kw)
+    assert res.spring_treatment["layer_factor"] == "physical" and res.projected_springs == ()
+    layer_dofs = np.unique(sps.coo_matrix(blocks_coarse.spring("layer_factor").matrix).row)
+    assert np.array_equal(res.boundary, np.union1d(np.concatenate(blocks_coarse.contact_dofs()), layer_dofs))
+    assert res.n_boundary == res.boundary.size + 15
+    a = eig_hz(res.model, dict(layer_factor=2.0))
+    b = eig_hz(craig_bampton(blocks_coarse.with_springs(layer_factor=2.0), **kw).model)
+    assert np.max(np.abs(a - b) / b) < 1e-8
+
+
+def test_two_blocks_reduced_stiffness_is_k0_plus_separate_terms(blocks, blocks_reduced):
+    """K_red(k) = K0_red + sum k_j K_j,red for every term; K0_red = T^T K0 T without the layer."""
+    r = blocks_reduced.model
+    T = r.expansion
+    assert r.full_stiffness is blocks.stiffness and r.full_mass is blocks.mass
+    K0t = T.T @ (blocks.stiffness @ T)
+    assert np.max(np.abs(K0t - r.stiffness.toarray())) < 1e-8 * np.abs(K0t).max()
+    Mt = T.T @ (blocks.mass @ T)
+    assert np.max(np.abs(Mt - r.mass.toarray())) < 1e-9 * np.abs(Mt).max()
+    for s_full, s_red in zip(blocks.springs, r.springs):
+        St = T.T @ (s_full.matrix @ T)
+        assert np.max(np.abs(St - s_red.matrix.toarray())) < 1e-8 * np.abs(St).max()
+    # T maps back: the physical boundary rows are [I, 0]
+    nb = blocks_reduced.boundary.size
+    assert np.array_equal(T[blocks_reduced.boundary], np.eye(nb, r.n))
+
+
+def test_coordinate_change_is_a_congruence(blocks_coarse):
+    """(e) x = P x' is invertible: (P^T K P, P^T M P) has the eigenvalues of (K, M); G^T P = [0, I]."""
+    model = blocks_coarse
+    res = craig_bampton(model, n_modes=4)
+    P = res.coordinate_change
+    n = model.n
+    assert P.shape == (n, n)
+    K, M = model.stiffness_matrix(), model.mass
+    lam = scipy.linalg.eigh(K.toarray(), M.toarray(), eigvals_only=True)
+    lam_p = scipy.linalg.eigh((P.T @ K @ P).toarray(), (P.T @ M @ P).toarray(), eigvals_only=True)
+    assert np.max(np.abs(lam_p - lam) / lam) < 1e-9
+    # P is the identity on the kept DOFs and the pivots are the only rows with more entries
+    rest = np.setdiff1d(np.arange(n), res.pivots)
+    assert abs(P[rest][:, : rest.size] - sps.identity(rest.size)).max() == 0 and P[rest][:, rest.size :].nnz == 0
+    # every exact spring acts on its own g coordinates only: P^T K_j P = E_g diag(w) E_g^T
+    start = rest.size
+    for name in res.exact_springs:
+        r_j = res.spring_ranks[name]
+        Kj = (P.T @ model.spring(name).matrix @ P).toarray()
+        g = np.arange(start, start + r_j)
+        assert np.abs(Kj[np.ix_(g, g)]).max() > 0
+        off = Kj.copy()
+        off[np.ix_(g, g)] = 0
+        assert np.abs(off).max() < 1e-12 * np.abs(Kj).max()
+        start += r_j
+    assert tuple(res.generalised_springs) == sum(((nm,) * res.spring_ranks[nm] for nm in res.exact_springs), ())
+
+
+def test_springs_on_contact_dofs_stay_exact(small):
+    """A spring column partly or wholly on contact DOFs: the contact part stays physical, still exact."""
+    n = small.n
+    c0, c1 = small.contact_dofs()[2][:2]  # z DOFs of two contact nodes
+    other = int(np.setdiff1d(np.arange(n), boundary_dofs(small))[3])
+    g1 = np.zeros(n)
+    g1[[c0, other]] = [0.6, -0.8]  # mixed: contact and interior
+    g2 = np.zeros(n)
+    g2[c1] = 1.0  # contact only
+    G = sps.csr_matrix(np.column_stack([g1, g2]))
+    model = dataclasses.replace(small, springs=small.springs + (Spring("shim", 1e6, (G @ G.T).tocsr()),))
+    res = craig_bampton(model, cutoff_hz=60e3)
+    assert res.spring_ranks["shim"] == 2 and res.spring_treatment["shim"] == "generalised"
+    assert res.generalised_springs.count("shim") == 1  # the contact-only column needs no g
+    assert res.pivots.size == res.n_generalised and other in res.pivots
+    T = res.model.expansion
+    S = res.model.spring("shim").matrix.toarray()
+    St = T.T @ (model.spring("shim").matrix @ T)
+    assert np.max(np.abs(S - St)) < 1e-12 * np.abs(St).max()
+    assert not S[res.n_boundary :].any()
+    a = eig_hz(res.model.with_springs(shim=5e8))
+    b = eig_hz(craig_bampton(model.with_springs(shim=5e8), cutoff_hz=60e3).model)
+    assert np.max(np.abs(a - b) / b) < 1e-8 and np.max(np.abs(a - eig_hz(res.model)) / a) > 1e-4
+
+
+def test_generalised_coordinates_handle_dependent_columns():
+    """Two springs with the same column: one g coordinate serves both, exactly."""
+    n = 12
+    g = np.zeros(n)
+    g[[2, 3, 4]] = [1.0, 2.0, -1.0]
+    h = np.zeros(n)
+    h[[4, 5]] = [1.0, 1.0]
+    G = sps.csc_matrix(np.column_stack([g, h, 2 * g]))
+    physical = np.zeros(n, dtype=bool)
+    physical[[5]] = True
+    gc = generalised_coordinates(G, physical)
+    assert gc.n_g == 2 and 5 not in gc.pivots and gc.max_error < 1e-14
+    assert np.allclose((gc.P.T @ G).toarray(), gc.H.toarray(), atol=1e-14)
+    assert abs(gc.P.T @ G - gc.H).max() < 1e-14
+    assert np.linalg.matrix_rank(gc.P.toarray()) == n
 
 
 # ------------------------------------------------------------------------------ linsolve

@@ -1,43 +1,88 @@
 """Craig-Bampton reduction of the stationary model with the interface springs kept separate.
 
-Partition the DOFs into boundary b (kept physical) and interior i. The basis is::
+Basis
+-----
+Partition the coordinates into boundary b (kept) and interior i. The basis is::
 
     x = T [x_b; q],   T = [[I, 0], [Psi, Phi]]   (rows in b, i order),
     Psi = -K_ii^{-1} K_ib          (static constraint modes),
     K_ii Phi = M_ii Phi Lambda     (fixed-interface modes, Phi^T M_ii Phi = I),
 
-and the reduced matrices are ``T^T M T`` and ``T^T K T``. The boundary holds every contact-node
-DOF (r, theta, z), every DOF that a spring term touches (rows and columns with a nonzero entry
-of ``Spring.matrix``) and any extra DOFs the caller names.
+and the reduced matrices are ``T^T M T`` and ``T^T K T``.
 
-Springs stay separate, exactly. Each unit-stiffness matrix K_j is zero outside the b x b block,
-so ``K_ii`` and ``K_ib`` of ``K = K0 + sum k_j K_j`` do not depend on the spring values; neither
-do Psi, Phi and T. Hence ``T^T K T = T^T K0 T + sum k_j T^T K_j T`` with
-``T^T K_j T = [[K_j,bb, 0], [0, 0]]`` (T's boundary rows are ``[I, 0]``), for every value of k_j:
-changing a spring in the reduced model is the same as reducing the model rebuilt with the new
-value. :func:`craig_bampton` checks the zero blocks and refuses a model that breaks them.
+Generalised boundary (``boundary_springs="generalised"``, the default)
+------------------------------------------------------------------------
+Area-averaged (RBE3-like) interface springs are low-rank: ``K_j = G_j diag(w_j) G_j^T`` with a
+few columns per patch and direction, but every patch DOF has a nonzero row. Making all those
+DOFs physical boundary DOFs gives thousands of boundary DOFs; instead the boundary holds the
+*generalised* coordinates ``g = G^T x`` of the springs:
 
-Cost: one sparse factorisation of ``K_ii`` (:mod:`squeal.stationary.linsolve`, PARDISO when
-available) serves both the constraint modes (all boundary columns as right-hand sides, in
-batches) and the shift-invert eigen solve at shift 0 (``K_ii^{-1} M_ii``): by default ARPACK
-(:func:`scipy.sparse.linalg.eigsh` with ``OPinv = K_ii^{-1}``), or with ``eigensolver="block"``
-a block Krylov method with full reorthogonalisation and Rayleigh-Ritz (16 right-hand sides per
-solve, which suits PARDISO).
-Nothing dense of interior size is inverted. The reduced matrices are dense (boundary + modes);
-the expansion T is dense (n_full x n_reduced, 8 bytes per entry: pass ``keep_expansion=False``
-to drop it for a huge mesh).
+1. Each spring matrix is factorised, :func:`low_rank_factor` (dense ``eigh`` per connected block
+   of its nonzero rows, eigenvalues above ``tol`` times the largest). A spring of rank at most
+   ``max_spring_rank`` (default 24) is an **exact** spring; one of higher rank (the friction
+   layer ``friction_layer_factor``: its whole element stiffness) is a **projected** spring.
+2. The exact springs' columns are stacked, ``G`` (n x R). For every block of G (columns that
+   share rows) R pivot DOFs are chosen among its rows, never a contact DOF or an extra boundary
+   DOF (those stay physical), by QR with column pivoting on ``G[candidates].T``, so that
+   ``G_piv`` (R x R) is well conditioned. The new coordinates are ``x' = [x without the pivots;
+   g]``, ``x = P x'``: P is the identity on the other DOFs and the pivot rows are
+   ``x_piv = G_piv^{-T} (g - G_rest^T x_rest)`` (sparse: R rows with patch-size entries). P is
+   invertible, so ``(P^T K P, P^T M P)`` has the same eigenvalues as (K, M) (a congruence), and
+   ``G^T P = [0, I]``: every exact spring acts on its own g coordinates only,
+   ``P^T K_j P = E_g diag(w_j) E_g^T``, exactly. (Columns that are dependent on the candidate
+   rows are combinations of the kept g plus a part on the physical boundary; still exact.)
+3. Craig-Bampton on ``x'`` with the boundary = contact DOFs + g + extra DOFs. The exact springs
+   live on b x b, so ``K_ii`` and ``K_ib`` do not depend on their values; neither do Psi, Phi and
+   T, and ``T^T K_j T`` is their b x b block (T's boundary rows are ``[I, 0]``) for every value:
+   changing an exact spring in the reduced model is the same as reducing the model rebuilt with
+   the new value.
+4. Projected springs are structural stiffness that the interior modes must see: they enter
+   ``K_ii``, ``K_ib`` (and so Psi and Phi) at the model's current values and are reduced as
+   ``T^T K_j T`` (dense). The reduced model keeps ``K_red(k) = K0_red + sum_j k_j K_j,red`` for
+   every term (``K0_red = T^T K0 T``, without the projected springs), which is exact at the
+   values used for the reduction and a Galerkin projection (Ritz: frequencies are upper bounds)
+   at other values of a projected spring. Measured, largest change of a frequency below 10 kHz
+   against the model reduced again at the new layer factor (which isolates the projection from
+   the mode truncation): default reference brake (25 kHz cut-off) x2 0.09 %, x0.5 0.07 %,
+   x3 0.17 %, x0.3 0.16 % (35 kHz cut-off: 0.02 %, 0.05 %, 0.02 %, 0.03 %); the two-block test
+   model of ``tests/test_reduction.py``, whose layer is a quarter of the pad's thickness, 60 kHz
+   cut-off: x2 0.77 %, x0.5 0.45 %. Reduce again for a large change of a projected term, or
+   name it in ``physical_springs`` (its DOFs then join the boundary and it is exact).
+
+The reduced model's coordinates are: the physical boundary DOFs (contacts and extra, ascending
+full index), the g coordinates (node -1, direction ``"q"``, component ``"interface"``) and the
+modal coordinates (node -1, ``"q"``, ``"modal"``). Its ``expansion`` is the full map back to the
+original DOFs, ``P T`` (dense n_full x n_reduced), with ``full_mass``, ``full_stiffness`` (the
+original K0) and ``full_dof_component``.
+
+Physical boundary (``boundary_springs="physical"``)
+----------------------------------------------------
+The previous behaviour: the boundary holds every contact-node DOF, every DOF with a nonzero row
+or column of any spring matrix and the extra DOFs; every spring is exact (its b x b block), and a
+spring that touches an interior DOF is refused.
+
+Cost
+----
+One sparse factorisation of ``K_ii`` serves both the constraint modes (all boundary columns as
+right-hand sides, in batches) and the shift-invert eigen solve at shift 0 (``K_ii^{-1} M_ii``):
+by default a block Krylov method with full reorthogonalisation and Rayleigh-Ritz (16
+right-hand sides per solve), or ARPACK (:func:`scipy.sparse.linalg.eigsh` with ``OPinv =
+K_ii^{-1}``, ``eigensolver="arpack"``). ``solver="auto"`` uses SuperLU in symmetric mode
+(minimum degree on ``A^T + A``) up to :data:`SPLU_AUTO_LIMIT` interior DOFs and PARDISO above
+(when installed). Nothing dense of interior size is inverted. The reduced matrices are dense
+(boundary + modes); the expansion is dense (n_full x n_reduced, 8 bytes per entry: pass
+``keep_expansion=False`` to drop it for a huge mesh).
 
 Cut-off: fixed-interface modes up to ``cutoff_hz`` (default 2.5 x ``band_top_hz``, i.e.
 25 kHz for a 10 kHz analysis band) are kept. The block method grows its Krylov space until the
 first Ritz value above the cut-off has converged; ARPACK grows its request until the highest
 mode found passes the cut-off (the 3-D Weyl law N ~ f^3 predicts the next request). Whether 2.5 x
-is enough depends on the structure: for the test bar of ``tests/test_reduction.py`` the error at
-7.3 kHz is 0.61 % with 25 kHz and 0.21 % with 35 kHz.
+is enough depends on the structure, and a generalised boundary (fewer constraints than a
+physical one) needs more modes: largest error below 10 kHz, 25 / 35 kHz cut-off, test bar of
+``tests/test_reduction.py`` 0.61 / 0.21 %, two-block test model 3.3 / 0.35 % (60 kHz: 0.035 %),
+default reference brake 0.63 / 0.20 %.
 
-Measured (2 cores, OPENBLAS_NUM_THREADS=1, default 25 kHz cut-off): a 44,500-DOF bar with 534
-boundary DOFs reduces in 13.9 s with PARDISO (factorise 0.4 s, modes 2.8 s, constraint modes
-9.8 s) and 27.6 s with SuperLU; a 28,900-DOF bar with 55 modes below 90 kHz needs 6.7 s for
-the modes by the block method and 15.9 s by ARPACK.
+TIMINGS
 """
 
 from __future__ import annotations
@@ -49,18 +94,43 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 import scipy.sparse as sps
+import scipy.sparse.csgraph as csgraph
 import scipy.sparse.linalg as spla
 
 from ..checks import positive
 from ..errors import ParameterError, nearest
 from .damping import complex_stiffness_factor, damping_matrix
-from .linsolve import factorize
+from .linsolve import factorize, pardiso_available
 from .model import Damping, Spring, StationaryModel
 
-__all__ = ["ReductionResult", "craig_bampton", "boundary_dofs", "damping_matrix", "complex_stiffness_factor"]
+__all__ = [
+    "ReductionResult",
+    "craig_bampton",
+    "boundary_dofs",
+    "low_rank_factor",
+    "generalised_coordinates",
+    "GeneralisedCoordinates",
+    "damping_matrix",
+    "complex_stiffness_factor",
+    "BOUNDARY_SPRINGS",
+]
 
 #: Interiors up to this size are solved with a dense generalised eigen solve (no inverse).
 DENSE_INTERIOR = 400
+
+#: ``solver="auto"`` factorises interiors up to this size with SuperLU in symmetric mode, larger
+#: ones with PARDISO (when available). A reduction solves ~900 right-hand sides, and for these
+#: matrices SuperLU's solves are faster, its factorisation slower. Measured on the reference
+#: brake (hexahedra, 2 cores, loaded machine, CPU seconds; factor, then ms per right-hand side in
+#: a block of 64): 24,300 interior DOFs SuperLU 0.7 s, 5.3 ms / PARDISO 0.6 s, 11.6 ms;
+#: 42,900: 2.9 s, 13.3 ms / 1.3 s, 20.3 ms; 63,200: 8.6 s, 28.2 ms / 2.1 s, 33.0 ms.
+SPLU_AUTO_LIMIT = 50_000
+
+#: ``boundary_springs=`` choices of :func:`craig_bampton`.
+BOUNDARY_SPRINGS = ("generalised", "physical")
+
+#: Component name of the generalised spring coordinates in the reduced model.
+INTERFACE_COMPONENT = "interface"
 
 
 @dataclass(frozen=True)
@@ -70,11 +140,13 @@ class ReductionResult:
     Attributes
     ----------
     model : StationaryModel
-        The reduced model: the boundary DOFs (node, direction, component kept) followed by the
-        modal coordinates (node -1, direction ``"q"``, component ``"modal"``), with
-        ``expansion`` (T), ``full_dof_component``, ``full_mass`` and ``full_stiffness`` (K0) set.
+        The reduced model: the physical boundary DOFs (node, direction, component kept), the
+        generalised spring coordinates (node -1, direction ``"q"``, component ``"interface"``),
+        then the modal coordinates (node -1, ``"q"``, ``"modal"``), with ``expansion``
+        (the full map back to the original DOFs), ``full_dof_component``, ``full_mass`` and
+        ``full_stiffness`` (the original K0) set.
     boundary : ndarray of int
-        Full-model indices of the boundary DOFs, in the order of the reduced model.
+        Full-model indices of the physical boundary DOFs, in the order of the reduced model.
     interior : ndarray of int
         Full-model indices of the interior DOFs (rows of Psi and Phi).
     mode_frequencies_hz : ndarray
@@ -84,7 +156,28 @@ class ReductionResult:
     solver : str
         The factorisation back end used for ``K_ii``.
     seconds : dict
-        Wall times: ``"factorize"``, ``"modes"``, ``"constraint_modes"``, ``"total"``.
+        Wall times: ``"springs"`` (factors), ``"coordinates"`` (P and the transformed matrices),
+        ``"factorize"``, ``"modes"``, ``"constraint_modes"``, ``"total"``.
+    boundary_springs : str
+        ``"generalised"`` or ``"physical"``.
+    exact_springs : tuple of str
+        Springs kept exactly separate (changing them in the reduced model = reducing again).
+    projected_springs : tuple of str
+        Springs of rank above ``max_spring_rank``: in the basis at their values at reduction,
+        reduced by Galerkin projection (exact only at those values).
+    spring_ranks : dict
+        Rank of every generalised exact spring (for a physical spring: the number of its DOFs).
+    spring_treatment : dict
+        ``"generalised"`` (exact, on its g coordinates), ``"physical"`` (exact, its DOFs on the
+        boundary) or ``"projected"`` for every spring.
+    pivots : ndarray of int
+        Full-model indices of the DOFs replaced by the generalised coordinates (empty in the
+        physical mode).
+    generalised_springs : tuple of str
+        The spring each generalised coordinate belongs to, in the order of the reduced model.
+    coordinate_change : sparse (n_full, n_full) or None
+        P with ``x = P x'``, ``x' = [x without the pivots (ascending); g]`` (None in the physical
+        mode).
     """
 
     model: StationaryModel
@@ -94,10 +187,28 @@ class ReductionResult:
     cutoff_hz: float | None
     solver: str
     seconds: dict = field(default_factory=dict)
+    boundary_springs: str = "physical"
+    exact_springs: tuple = ()
+    projected_springs: tuple = ()
+    spring_ranks: dict = field(default_factory=dict)
+    spring_treatment: dict = field(default_factory=dict)
+    pivots: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    generalised_springs: tuple = ()
+    coordinate_change: object | None = None
 
     @property
     def n_modes(self) -> int:
         return int(self.mode_frequencies_hz.size)
+
+    @property
+    def n_generalised(self) -> int:
+        """Number of generalised spring coordinates."""
+        return len(self.generalised_springs)
+
+    @property
+    def n_boundary(self) -> int:
+        """Boundary size of the reduction: physical boundary DOFs + generalised coordinates."""
+        return int(self.boundary.size) + self.n_generalised
 
 
 def _nonzero_dofs(A: sps.spmatrix) -> np.ndarray:
@@ -106,31 +217,313 @@ def _nonzero_dofs(A: sps.spmatrix) -> np.ndarray:
     return np.unique(np.concatenate([A.row[nz], A.col[nz]]))
 
 
-def boundary_dofs(model: StationaryModel, extra=None) -> np.ndarray:
-    """Sorted full-model indices of the Craig-Bampton boundary.
+def _extra_dofs(model: StationaryModel, extra) -> np.ndarray:
+    if extra is None:
+        return np.zeros(0, dtype=int)
+    idx = []
+    for e in list(extra):
+        if isinstance(e, tuple):
+            idx.append(model.dof(*e))
+        else:
+            try:
+                k = int(e)
+            except (TypeError, ValueError):
+                raise ParameterError(f"boundary: expected DOF indices or (node, direction) pairs but found {e!r}") from None
+            if not 0 <= k < model.n or k != e:
+                raise ParameterError(f"boundary: DOF index {e!r} outside 0..{model.n - 1}")
+            idx.append(k)
+    return np.asarray(idx, dtype=int)
 
-    Every contact-node DOF (r, theta, z), every DOF with a nonzero row or column in a spring
-    matrix, and *extra*: DOF indices, or ``(node, direction)`` pairs.
+
+def boundary_dofs(model: StationaryModel, extra=None, springs: bool = True) -> np.ndarray:
+    """Sorted full-model indices of the physical Craig-Bampton boundary.
+
+    Every contact-node DOF (r, theta, z), with *springs* every DOF with a nonzero row or column
+    in a spring matrix (the ``boundary_springs="physical"`` boundary), and *extra*: DOF
+    indices, or ``(node, direction)`` pairs.
     """
-    parts = [np.concatenate(model.contact_dofs())]
-    for s in model.springs:
-        parts.append(_nonzero_dofs(s.matrix))
-    if extra is not None:
-        extra = list(extra)
-        idx = []
-        for e in extra:
-            if isinstance(e, tuple):
-                idx.append(model.dof(*e))
-            else:
-                try:
-                    k = int(e)
-                except (TypeError, ValueError):
-                    raise ParameterError(f"boundary: expected DOF indices or (node, direction) pairs but found {e!r}") from None
-                if not 0 <= k < model.n or k != e:
-                    raise ParameterError(f"boundary: DOF index {e!r} outside 0..{model.n - 1}")
-                idx.append(k)
-        parts.append(np.asarray(idx, dtype=int))
+    parts = [np.concatenate(model.contact_dofs()), _extra_dofs(model, extra)]
+    if springs:
+        for s in model.springs:
+            parts.append(_nonzero_dofs(s.matrix))
     return np.unique(np.concatenate(parts).astype(int))
+
+
+# ------------------------------------------------------------------------------ low-rank springs
+def _sketch_rank_exceeds(S: sps.csr_matrix, k: int, rng) -> bool:
+    """True when the symmetric S has clearly more than k significant eigenvalues (random sketch).
+
+    ``Y = S Omega`` with k + 5 Gaussian columns has rank min(rank S, k + 5) almost surely; the
+    (k+1)-th singular value of Y above 1e-7 of the first proves rank S > k. A False only means
+    "maybe not": the exact factorisation decides.
+    """
+    ns = S.shape[0]
+    if ns <= k:
+        return False
+    Y = S @ rng.standard_normal((ns, min(ns, k + 5)))
+    sv = scipy.linalg.svdvals(Y)
+    return sv.size > k and sv[k] > 1e-7 * sv[0]
+
+
+def _sketch_eigh(S: sps.csr_matrix, k: int, rng):
+    """Eigenpairs of a symmetric S of rank <= k by a randomised range finder (exact up to rounding).
+
+    Returns None when S is not captured by the sketch (its rank exceeds the sketch width).
+    """
+    ns = S.shape[0]
+    width = min(ns, k + 10)
+    Y = S @ rng.standard_normal((ns, width))
+    Y = S @ Y  # one power step: the range of S^2 is that of S
+    Q, _ = np.linalg.qr(Y)
+    B = Q.T @ (S @ Q)
+    lam, U = np.linalg.eigh(0.5 * (B + B.T))
+    V = Q @ U
+    X = rng.standard_normal((ns, 4))
+    SX = S @ X
+    res = SX - V @ (lam[:, None] * (V.T @ X))
+    if np.linalg.norm(res) > 1e-8 * max(np.linalg.norm(SX), 1e-300):
+        return None
+    return lam, V
+
+
+def low_rank_factor(matrix, tol: float = 1e-10, max_support: int = 2000, max_rank: int | None = None):
+    """Low-rank factor of a symmetric positive semi-definite matrix: ``(G, w)``, ``matrix ~= G diag(w) G^T``.
+
+    The matrix is restricted to its nonzero rows and columns and split into connected blocks
+    (its sparsity graph: one block per patch of an averaged spring); each block is decomposed by
+    a dense ``eigh`` and the eigenvalues above ``tol`` times the largest of the whole matrix are
+    kept (the dropped part has a norm below ``tol * max(w)``). G is sparse (n x r), its columns
+    orthonormal, each within one block; w > 0.
+
+    Parameters
+    ----------
+    matrix : sparse or dense (n, n)
+    tol : float
+        Relative eigenvalue threshold.
+    max_support : int
+        Largest block decomposed densely. A larger block needs *max_rank* and is decomposed by a
+        randomised range finder of width ``max_rank + 10`` (exact up to rounding when its rank
+        fits, checked); without *max_rank* it is refused.
+    max_rank : int, optional
+        Return ``None`` as soon as the rank is found to exceed this (a random sketch of the
+        whole matrix detects a high rank without decomposing it).
+
+    Returns
+    -------
+    (G, w), or None when the rank exceeds *max_rank*.
+    """
+    A = sps.csr_matrix(matrix, dtype=float)
+    n = A.shape[0]
+    if A.shape != (n, n):
+        raise ParameterError(f"low_rank_factor: expected a square matrix but found {A.shape}")
+    A.eliminate_zeros()
+    rows = _nonzero_dofs(A)
+    if rows.size == 0:
+        return sps.csc_matrix((n, 0)), np.zeros(0)
+    S = A[rows][:, rows]
+    S = (0.5 * (S + S.T)).tocsr()
+    rng = np.random.default_rng(20240601)
+    if max_rank is not None and _sketch_rank_exceeds(S, int(max_rank), rng):
+        return None
+    ncomp, labels = csgraph.connected_components(S, directed=False)
+    order = np.argsort(labels, kind="stable")
+    bounds = np.searchsorted(labels[order], np.arange(ncomp + 1))
+    lams, vecs, where = [], [], []
+    for c in range(ncomp):
+        loc = order[bounds[c] : bounds[c + 1]]
+        block = S[loc][:, loc]
+        if loc.size <= max_support:
+            lam, V = scipy.linalg.eigh(block.toarray())
+        else:
+            if max_rank is None:
+                raise ParameterError(
+                    f"low_rank_factor: a connected block of {loc.size} rows exceeds max_support={max_support}; "
+                    "give max_rank (randomised factor) or raise max_support"
+                )
+            got = _sketch_eigh(block, int(max_rank), rng)
+            if got is None:
+                return None
+            lam, V = got
+        lams.append(lam)
+        vecs.append(V)
+        where.append(loc)
+    top = max(float(lam.max()) for lam in lams)
+    low = min(float(lam.min()) for lam in lams)
+    if not top > 0:
+        raise ParameterError("low_rank_factor: the matrix has no positive eigenvalue")
+    if low < -1e-8 * top:
+        raise ParameterError(f"low_rank_factor: the matrix is not positive semi-definite (eigenvalues {low:.3g} .. {top:.3g})")
+    r_idx, c_idx, vals, w = [], [], [], []
+    col = 0
+    for lam, V, loc in zip(lams, vecs, where):
+        keep = np.flatnonzero(lam > tol * top)[::-1]  # descending
+        if max_rank is not None and col + keep.size > max_rank:
+            return None
+        for k in keep:
+            v = V[:, k]
+            j = int(np.argmax(np.abs(v)))
+            v = v if v[j] > 0 else -v  # deterministic sign
+            nz = v != 0
+            r_idx.append(rows[loc[nz]])
+            c_idx.append(np.full(int(nz.sum()), col))
+            vals.append(v[nz])
+            w.append(lam[k])
+            col += 1
+    if col == 0:
+        return sps.csc_matrix((n, 0)), np.zeros(0)
+    G = sps.csc_matrix((np.concatenate(vals), (np.concatenate(r_idx), np.concatenate(c_idx))), shape=(n, col))
+    return G, np.asarray(w, dtype=float)
+
+
+# ------------------------------------------------------------------------------ coordinate change
+@dataclass(frozen=True)
+class GeneralisedCoordinates:
+    """The coordinate change ``x = P x'``, ``x' = [x_rest; g]`` with ``g = B^T x``.
+
+    Attributes
+    ----------
+    P : sparse csr (n, n)
+    pivots : ndarray of int
+        Full indices of the DOFs replaced by g, ascending (x' holds every other DOF).
+    rest : ndarray of int
+        Full indices of the kept DOFs, ascending: ``x'[:rest.size] = x[rest]``.
+    g_columns : ndarray of int
+        Columns of the stacked factor G that define g (``g_k = G[:, g_columns[k]]^T x``).
+    H : sparse csc (n, R0)
+        ``P^T G``: each column of G in the new coordinates, nonzero on g and physical rows only.
+    max_error : float
+        ``max |P^T G - H|`` relative to ``max |G|`` (rounding).
+    """
+
+    P: sps.csr_matrix
+    pivots: np.ndarray
+    rest: np.ndarray
+    g_columns: np.ndarray
+    H: sps.csc_matrix
+    max_error: float
+
+    @property
+    def n_g(self) -> int:
+        return int(self.g_columns.size)
+
+    def position(self, full_idx) -> np.ndarray:
+        """x' index of non-pivot full DOFs."""
+        pos = np.searchsorted(self.rest, full_idx)
+        if np.any(pos >= self.rest.size) or np.any(self.rest[np.minimum(pos, self.rest.size - 1)] != full_idx):
+            raise ParameterError("position: a pivot DOF has no x' index")
+        return pos
+
+
+def generalised_coordinates(G, physical, rank_rtol: float = 1e-8, cond_limit: float = 1e10) -> GeneralisedCoordinates:
+    """The coordinate change of the generalised Craig-Bampton boundary (module docstring, step 2).
+
+    Parameters
+    ----------
+    G : sparse (n, R0)
+        The stacked factors of the exact springs.
+    physical : bool array (n,) or index array
+        DOFs that must stay physical (contacts, extra boundary): never pivots.
+    rank_rtol : float
+        Relative threshold on the pivoted-QR diagonal for linear dependence.
+    cond_limit : float
+        Largest condition number accepted for a pivot block ``G_piv``.
+    """
+    G = sps.csc_matrix(G, dtype=float)
+    G.eliminate_zeros()
+    n, R0 = G.shape
+    phys = np.zeros(n, dtype=bool)
+    physical = np.asarray(physical)
+    if physical.dtype == bool:
+        phys[:] = physical
+    else:
+        phys[physical.astype(int)] = True
+    scale = float(abs(G).max()) if G.nnz else 0.0
+    piv_l, gcol_l = [], []
+    P_r, P_c, P_v = [], [], []  # pivot rows of P: (full row, column key, value); key < 0: g column -1-col
+    H_r, H_c, H_v = [], [], []  # H entries: row key (>= 0 full physical row, < 0: g of column -1-col)
+    if R0:
+        absG = abs(G)
+        ncomp, lab = csgraph.connected_components((absG.T @ absG).tocsr(), directed=False)
+        Gr = G.tocsr()
+        order = np.argsort(lab, kind="stable")
+        bounds = np.searchsorted(lab[order], np.arange(ncomp + 1))
+        for c in range(ncomp):
+            cols = np.sort(order[bounds[c] : bounds[c + 1]])
+            sub = G[:, cols]
+            rows = np.unique(sub.tocoo().row)
+            Gc = Gr[rows][:, cols].toarray()  # (nr, m)
+            cand = np.flatnonzero(~phys[rows])
+            m = cols.size
+            if cand.size:
+                Gk = Gc[cand]
+                _, Rr, perm = scipy.linalg.qr(Gk, mode="economic", pivoting=True)
+                d = np.abs(np.diag(Rr))
+                r = int(np.sum(d > rank_rtol * max(d[0], 1e-300))) if d.size else 0
+            else:
+                r = 0
+            if r:
+                indep = np.sort(perm[:r])
+                Bk = Gk[:, indep]
+                _, _, rp = scipy.linalg.qr(Bk.T, mode="economic", pivoting=True)
+                pr = cand[rp[:r]]  # local rows of the pivots
+                Bpiv = Gc[pr][:, indep]
+                cond = np.linalg.cond(Bpiv)
+                if not cond < cond_limit:
+                    raise ParameterError(f"generalised coordinates: pivot block of condition {cond:.3g} (columns {cols[:5].tolist()}...)")
+                Cc = np.linalg.solve(Bpiv, Gc[pr])  # (r, m): G_c = B C + D
+                Cc[:, indep] = np.eye(r)
+                D = Gc - Gc[:, indep] @ Cc
+                if np.abs(D[cand]).max(initial=0.0) > 1e-8 * scale:
+                    raise ParameterError(
+                        "generalised coordinates: a spring column is not a combination of the kept ones plus a part on "
+                        f"the physical boundary (residual {np.abs(D[cand]).max():.3g}); use boundary_springs='physical'"
+                    )
+                D[cand] = 0.0
+                A = np.linalg.inv(Bpiv.T)  # x_piv = A (g - B_np^T x_np)
+                npv = np.setdiff1d(np.arange(rows.size), pr)
+                coef = -A @ Gc[npv][:, indep].T  # (r, |np|)
+                prow = rows[pr]
+                gkey = -1 - cols[indep]
+                P_r.append(np.repeat(prow, r)), P_c.append(np.tile(gkey, r)), P_v.append(A.ravel())
+                P_r.append(np.repeat(prow, npv.size)), P_c.append(np.tile(rows[npv], r)), P_v.append(coef.ravel())
+                piv_l.append(prow)
+                gcol_l.append(cols[indep])
+                H_r.append(np.repeat(gkey, m)), H_c.append(np.tile(cols, r)), H_v.append(Cc.ravel())
+            else:
+                D = Gc
+            pl = np.flatnonzero(phys[rows])
+            if pl.size:
+                H_r.append(np.repeat(rows[pl], m)), H_c.append(np.tile(cols, pl.size)), H_v.append(D[pl].ravel())
+    cat = lambda parts, dt=float: np.concatenate(parts).astype(dt) if parts else np.zeros(0, dtype=dt)  # noqa: E731
+    pivots, g_cols = cat(piv_l, int), cat(gcol_l, int)
+    ordg = np.argsort(g_cols)
+    g_cols_sorted = g_cols[ordg]
+    R = g_cols.size
+    rest = np.setdiff1d(np.arange(n), pivots)
+    xpos = np.full(n, -1, dtype=np.int64)
+    xpos[rest] = np.arange(rest.size)
+    gpos = np.full(R0, -1, dtype=np.int64)
+    gpos[g_cols_sorted] = rest.size + np.arange(R)
+
+    def key_to_col(key):
+        key = np.asarray(key, dtype=np.int64)
+        out = np.where(key >= 0, xpos[np.maximum(key, 0)], gpos[np.maximum(-1 - key, 0)])
+        if np.any(out < 0):
+            raise AssertionError("generalised coordinates: internal index error")
+        return out
+
+    pr_all, pc_all, pv_all = cat(P_r, int), key_to_col(cat(P_c, int)), cat(P_v)
+    keep = pv_all != 0
+    P = sps.csr_matrix(
+        (np.concatenate([np.ones(rest.size), pv_all[keep]]), (np.concatenate([rest, pr_all[keep]]), np.concatenate([np.arange(rest.size), pc_all[keep]]))),
+        shape=(n, n),
+    )
+    hr, hc, hv = key_to_col(cat(H_r, int)), cat(H_c, int), cat(H_v)
+    keep = hv != 0
+    H = sps.csc_matrix((hv[keep], (hr[keep], hc[keep])), shape=(n, R0))
+    err = abs(P.T @ G - H).max() if R0 else 0.0
+    max_error = float(err) / max(scale, 1e-300) if R0 else 0.0
+    return GeneralisedCoordinates(P=P, pivots=np.sort(pivots), rest=rest, g_columns=g_cols_sorted, H=H, max_error=max_error)
 
 
 def _arpack_modes(Kii, Mii, fact, lam_cut, n_modes, n_start: int = 20):
@@ -155,20 +548,27 @@ def _arpack_modes(Kii, Mii, fact, lam_cut, n_modes, n_start: int = 20):
         k = int(min(4 * k, math.ceil(1.15 * k * grow) + 8))
 
 
-def _m_orthonormal(W: np.ndarray, Mii, Q: np.ndarray) -> np.ndarray:
-    """W made M-orthogonal to Q and M-orthonormal; directions already in span(Q) are dropped."""
-    scale = float(np.max(np.einsum("ij,ij->j", W, Mii @ W), initial=0.0))
-    for _ in range(2):  # classical Gram-Schmidt, twice, in the M inner product
+def _m_orthonormal(W: np.ndarray, Mii, Q: np.ndarray):
+    """W made M-orthogonal to the M-orthonormal Q and M-orthonormal itself: ``(W, M W)``.
+
+    Classical Gram-Schmidt twice in the M inner product (``Q^T M W`` as ``Q^T (M W)``: no
+    ``M Q`` is stored), then an eigen decomposition of the Gram matrix drops the directions
+    already in span(Q) and orthonormalises (a second, polishing pass drops any that lost
+    orthogonality). Three products with M per block.
+    """
+    MW = Mii @ W
+    scale = float(np.max(np.einsum("ij,ij->j", W, MW), initial=0.0))
+    for _ in range(2):
         if Q.shape[1]:
-            W = W - Q @ (Q.T @ (Mii @ W))
-    for threshold in (1e-18 * scale, 1e-10):  # drop dependent directions, then polish
-        G = W.T @ (Mii @ W)
+            W = W - Q @ (Q.T @ MW)
+            MW = Mii @ W
+    for threshold in (1e-18 * scale, 1e-10):
+        G = W.T @ MW
         d, V = scipy.linalg.eigh(0.5 * (G + G.T))
         keep = d > threshold
-        W = W @ (V[:, keep] / np.sqrt(d[keep]))
-        if Q.shape[1] and threshold != 1e-10:
-            W = W - Q @ (Q.T @ (Mii @ W))
-    return W
+        S = V[:, keep] / np.sqrt(d[keep])
+        W, MW = W @ S, MW @ S
+    return W, MW
 
 
 def _block_krylov_modes(Kii, Mii, fact, lam_cut, n_modes, block: int = 16, tol: float = 1e-9):
@@ -178,45 +578,63 @@ def _block_krylov_modes(Kii, Mii, fact, lam_cut, n_modes, block: int = 16, tol: 
     factorised solve has *block* right-hand sides: a sparse triangular solve is memory bound and
     a block of 16 costs little more than one vector (measured, 28,500 interior DOFs: PARDISO
     113 ms for one right-hand side, 7.4 ms each in a block of 100). After each block the pencil
-    is projected on the M-orthonormal basis Q; it stops when the Ritz pairs up to and including
-    the first one above the cut-off (or the first *n_modes*) have relative residuals
-    ``|K x - theta M x| / |theta M x| <= tol``. Shift-invert at 0 converges the lowest
-    eigenvalues first, so a converged Ritz value above the cut-off means none below it is missing.
+    is projected on the M-orthonormal basis Q (preallocated, grown by doubling); it stops when
+    the Ritz pairs up to and including the first one above the cut-off (or the first
+    *n_modes*) have relative residuals ``|K x - theta M x| / |theta M x| <= tol``. Shift-invert at
+    0 converges the lowest eigenvalues first, so a converged Ritz value above the cut-off means
+    none below it is missing; the highest wanted pair is checked first and the others only once
+    it has converged.
     """
     ni = Kii.shape[0]
     s = min(block, ni)
     rng = np.random.default_rng(20240531)
-    Q = np.zeros((ni, 0))
+    cap = ni - 1
+    room = min(cap + s, 16 * s)
+    Q = np.empty((ni, room))
+    k = 0
     A = np.zeros((0, 0))  # Q^T K Q
     X = rng.standard_normal((ni, s))
-    cap = ni - 1
+    MX = Mii @ X
+
+    def residuals(Y, th):
+        x = Q[:, :k] @ Y
+        Mx = Mii @ x
+        R = Kii @ x - Mx * th
+        return np.linalg.norm(R, axis=0) / np.maximum(np.abs(th) * np.linalg.norm(Mx, axis=0), 1e-300)
+
     while True:
-        W = _m_orthonormal(fact.solve(Mii @ X), Mii, Q)
-        KW = Kii @ W
-        A = np.block([[A, Q.T @ KW], [KW.T @ Q, W.T @ KW]]) if Q.shape[1] else W.T @ KW
-        A = 0.5 * (A + A.T)
-        Q = np.hstack([Q, W])
+        W, MW = _m_orthonormal(fact.solve(MX), Mii, Q[:, :k])
+        m = W.shape[1]
+        if m:
+            KW = Kii @ W
+            if k + m > room:
+                room = min(max(2 * room, k + m), cap + s)
+                Q = np.concatenate([Q[:, :k], np.empty((ni, room - k))], axis=1)
+            B = Q[:, :k].T @ KW
+            A = np.block([[A, B], [B.T, W.T @ KW]]) if k else W.T @ KW
+            A = 0.5 * (A + A.T)
+            Q[:, k : k + m] = W
+            k += m
         theta, Y = scipy.linalg.eigh(A)
         if n_modes is not None:
             want = n_keep = n_modes
         else:
             n_keep = int(np.searchsorted(theta, lam_cut, side="right"))
             want = n_keep + 1  # and the first Ritz value above the cut-off
-        full = Q.shape[1] >= cap
+        full = k >= cap
         if want <= theta.size or full:
             want, n_keep = min(want, theta.size), min(n_keep, theta.size)
-            x = Q @ Y[:, :want]
-            Mx = Mii @ x
-            R = Kii @ x - Mx * theta[:want]
-            rel = np.linalg.norm(R, axis=0) / np.maximum(np.abs(theta[:want]) * np.linalg.norm(Mx, axis=0), 1e-300)
-            if np.all(rel <= tol) or full:
-                return theta[:n_keep], x[:, :n_keep]
-        X = W
+            if full or residuals(Y[:, want - 1 : want], theta[want - 1 : want])[0] <= tol:
+                if full or np.all(residuals(Y[:, :want], theta[:want]) <= tol):
+                    return theta[:n_keep], Q[:, :k] @ Y[:, :n_keep]
+        X, MX = W, MW
         if X.shape[1] < s:  # the block lost rank: top it up with fresh random directions
             extra = rng.standard_normal((ni, s - X.shape[1]))
-            X = np.hstack([X, extra - Q @ (Q.T @ (Mii @ extra))])
-        if Q.shape[1] + X.shape[1] > cap:
-            X = X[:, : max(cap - Q.shape[1], 1)]
+            extra = extra - Q[:, :k] @ (Q[:, :k].T @ (Mii @ extra))
+            X = np.hstack([X, extra])
+            MX = Mii @ X
+        if k + X.shape[1] > cap:
+            X, MX = X[:, : max(cap - k, 1)], MX[:, : max(cap - k, 1)]
 
 
 #: Eigen solvers for the fixed-interface modes (``eigensolver=``).
@@ -237,6 +655,62 @@ def _fixed_interface_modes(Kii, Mii, fact, lam_cut: float | None, n_modes: int |
     return _arpack_modes(Kii, Mii, fact, lam_cut, n_modes)
 
 
+def _symmetric_splu(A):
+    """SuperLU in symmetric mode (minimum degree on A^T + A, no pivoting) for the SPD ``K_ii``.
+
+    SuperLU's default column ordering (COLAMD) ignores the symmetry: on the interior of the
+    default reference brake (22,120 DOFs, hexahedra, averaged springs) it fills L + U with 26.0 M
+    entries (factor 7.2 s, solves 16.5 ms per right-hand side) against 11.5 M for this ordering
+    (factor 1.9-2.6 s, 7-9 ms per right-hand side).
+    """
+    try:
+        return spla.splu(sps.csc_matrix(A), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options=dict(SymmetricMode=True))
+    except RuntimeError as exc:  # "Factor is exactly singular"
+        raise ParameterError(f"sparse LU failed: {exc}; the matrix is singular") from None
+
+
+def _factorize_spd(A, solver):
+    """:func:`~squeal.stationary.linsolve.factorize` of the SPD *A*; ``"splu"`` in symmetric mode.
+
+    ``"auto"``: symmetric SuperLU up to :data:`SPLU_AUTO_LIMIT` rows, PARDISO (when available)
+    above (see :data:`SPLU_AUTO_LIMIT`).
+    """
+    use = solver
+    if isinstance(solver, str) and solver == "auto":
+        use = "pardiso" if A.shape[0] > SPLU_AUTO_LIMIT and pardiso_available() else "splu"
+    if isinstance(use, str) and use == "splu":
+        fact = factorize(A, _symmetric_splu, spd=True)
+        fact.method = "splu"
+        return fact
+    return factorize(A, use, spd=True)
+
+
+def _classify_springs(springs, max_spring_rank: int, tol: float, max_support: int):
+    """(exact [(spring, G, w)], projected [spring]) for the generalised mode."""
+    exact, projected = [], []
+    for s in springs:
+        f = low_rank_factor(s.matrix, tol=tol, max_support=max_support, max_rank=max_spring_rank)
+        if f is None:
+            projected.append(s)
+        else:
+            exact.append((s, f[0], f[1]))
+    return exact, projected
+
+
+def _restricted_product(A: sps.csr_matrix, rows_of, n_cols: int) -> np.ndarray:
+    """``B^T A B`` for a sparse symmetric A and a dense basis B given row-wise (``rows_of(idx)``).
+
+    Only the rows of B where A has entries are formed.
+    """
+    A = sps.csr_matrix(A)
+    S = _nonzero_dofs(A)
+    if S.size == 0:
+        return np.zeros((n_cols, n_cols))
+    BS = rows_of(S)
+    out = BS.T @ (A[S][:, S] @ BS)
+    return 0.5 * (out + out.T)
+
+
 def craig_bampton(
     model: StationaryModel,
     boundary=None,
@@ -247,7 +721,12 @@ def craig_bampton(
     *,
     cutoff_factor: float = 2.5,
     keep_expansion: bool = True,
-    eigensolver: str = "arpack",
+    eigensolver: str = "block",
+    boundary_springs: str = "generalised",
+    max_spring_rank: int = 24,
+    rank_tol: float = 1e-10,
+    max_support: int = 2000,
+    physical_springs=(),
 ) -> ReductionResult:
     """Craig-Bampton reduction of *model* (see the module docstring).
 
@@ -256,8 +735,8 @@ def craig_bampton(
     model : StationaryModel
         The full model (sparse M, K0, springs).
     boundary : iterable, optional
-        Extra boundary DOFs (indices or ``(node, direction)`` pairs) besides the contact and
-        spring DOFs, which are always boundary.
+        Extra boundary DOFs (indices or ``(node, direction)`` pairs) kept physical besides the
+        contact DOFs.
     cutoff_hz : float, optional
         Keep the fixed-interface modes up to this frequency. Default ``cutoff_factor *
         band_top_hz``.
@@ -266,16 +745,33 @@ def craig_bampton(
     n_modes : int, optional
         Keep exactly this many fixed-interface modes instead of a cut-off (give one or the other).
     solver : ``"auto"``, ``"pardiso"``, ``"splu"`` or callable
-        Factorisation of ``K_ii`` (:func:`squeal.stationary.linsolve.factorize`).
+        Factorisation of ``K_ii`` (:func:`squeal.stationary.linsolve.factorize`; ``"splu"`` is
+        run in symmetric mode with a minimum-degree ordering of ``A^T + A``). ``"auto"``: SuperLU
+        up to :data:`SPLU_AUTO_LIMIT` interior DOFs, PARDISO above when it is installed.
     cutoff_factor : float
         Cut-off over band top when ``cutoff_hz`` is not given (default 2.5).
     keep_expansion : bool
-        Store T (dense, n_full x n_reduced) as the reduced model's ``expansion``.
-    eigensolver : ``"arpack"`` or ``"block"``
-        Fixed-interface modes by ARPACK (default: :func:`scipy.sparse.linalg.eigsh`, shift-invert
-        at 0, one vector per solve) or by the block shift-invert Krylov method (16 vectors per
-        solve; 2.4 x faster for 55 modes of a 28,900-DOF bar). Interiors of at most
-        :data:`DENSE_INTERIOR` DOFs use a dense solve.
+        Store the full expansion (dense, n_full x n_reduced) as the reduced model's ``expansion``.
+    eigensolver : ``"block"`` or ``"arpack"``
+        Fixed-interface modes by the block shift-invert Krylov method (default; 16 vectors per
+        solve: 2.4 x faster than ARPACK for 55 modes of a 28,900-DOF bar, 3 x for the 94 modes
+        of the default reference brake) or by ARPACK (:func:`scipy.sparse.linalg.eigsh`,
+        shift-invert at 0, one vector per solve). Interiors of at most :data:`DENSE_INTERIOR`
+        DOFs use a dense solve.
+    boundary_springs : ``"generalised"`` or ``"physical"``
+        Spring DOFs on the boundary as generalised coordinates ``g = G^T x`` (default; springs
+        of rank above *max_spring_rank* are projected) or as physical DOFs (every spring DOF a
+        boundary DOF, every spring exact: the behaviour before the generalised boundary).
+    max_spring_rank : int
+        Springs up to this rank are exact (generalised mode), default 24.
+    rank_tol : float
+        Relative eigenvalue threshold of the spring factors (:func:`low_rank_factor`).
+    max_support : int
+        Largest connected block of a spring matrix factorised densely (:func:`low_rank_factor`).
+    physical_springs : iterable of str
+        Generalised mode: springs whose DOFs (every nonzero row) are physical boundary DOFs,
+        exact whatever their rank (e.g. ``("friction_layer_factor",)``: exact at every layer
+        factor, at the cost of the layer's DOFs on the boundary).
 
     Returns
     -------
@@ -284,6 +780,11 @@ def craig_bampton(
     t_start = time.perf_counter()
     if eigensolver not in EIGENSOLVERS:
         raise ParameterError(f"eigensolver '{eigensolver}' is not one of {EIGENSOLVERS}{nearest(eigensolver, EIGENSOLVERS)}")
+    if boundary_springs not in BOUNDARY_SPRINGS:
+        raise ParameterError(f"boundary_springs '{boundary_springs}' is not one of {BOUNDARY_SPRINGS}{nearest(str(boundary_springs), BOUNDARY_SPRINGS)}")
+    if isinstance(max_spring_rank, bool) or int(max_spring_rank) != max_spring_rank or max_spring_rank < 0:
+        raise ParameterError(f"max_spring_rank must be an integer >= 0 but found {max_spring_rank!r}")
+    max_spring_rank = int(max_spring_rank)
     if n_modes is not None and cutoff_hz is not None:
         raise ParameterError("craig_bampton: give cutoff_hz or n_modes, not both")
     if n_modes is not None:
@@ -294,32 +795,75 @@ def craig_bampton(
     else:
         cut = positive("cutoff_hz", cutoff_hz) if cutoff_hz is not None else positive("cutoff_factor", cutoff_factor) * positive("band_top_hz", band_top_hz)
 
-    b = boundary_dofs(model, boundary)
     n = model.n
+    K0 = sps.csr_matrix(model.stiffness)
+    M = sps.csr_matrix(model.mass)
+    generalised = boundary_springs == "generalised"
+    if isinstance(physical_springs, str):
+        physical_springs = (physical_springs,)
+    physical_springs = tuple(physical_springs)
+    for name in physical_springs:
+        model.spring(name)  # refuses an unknown name
+    if physical_springs and not generalised:
+        raise ParameterError("physical_springs: only with boundary_springs='generalised' (in the physical mode every spring is physical)")
+    if generalised:
+        phys = np.unique(np.concatenate([boundary_dofs(model, boundary, springs=False)]  # contacts + extra + named springs
+                                        + [_nonzero_dofs(model.spring(name).matrix) for name in physical_springs]).astype(int))
+        others = [s for s in model.springs if s.name not in physical_springs]
+        exact, projected = _classify_springs(others, max_spring_rank, rank_tol, max_support)
+        phys_exact = [model.spring(name) for name in physical_springs]
+        t_springs = time.perf_counter()
+        mask = np.zeros(n, dtype=bool)
+        mask[phys] = True
+        G_all = sps.hstack([G for _, G, _ in exact], format="csc") if exact else sps.csc_matrix((n, 0))
+        owner = np.concatenate([np.full(G.shape[1], k) for k, (_, G, _) in enumerate(exact)]).astype(int) if exact else np.zeros(0, dtype=int)
+        gc = generalised_coordinates(G_all, mask)
+        if gc.max_error > 1e-8:
+            raise ParameterError(f"craig_bampton: the generalised coordinates are inaccurate (relative error {gc.max_error:.3g} of P^T G)")
+        P = gc.P
+        PT = P.T.tocsr()
+        Mx = (PT @ M @ P).tocsr()
+        K0x = (PT @ K0 @ P).tocsr()
+        proj_x = [(s, (PT @ sps.csr_matrix(s.matrix) @ P).tocsr()) for s in projected]
+        Kcb = K0x
+        for s, Kp in proj_x:
+            if s.value:
+                Kcb = Kcb + s.value * Kp
+        Mx, Kcb = ((0.5 * (A + A.T)).tocsr() for A in (Mx, Kcb))
+        nr = gc.rest.size
+        b = np.concatenate([gc.position(phys), nr + np.arange(gc.n_g)])
+        gnames = tuple(exact[owner[c]][0].name for c in gc.g_columns)
+    else:
+        b = boundary_dofs(model, boundary)
+        phys = b
+        t_springs = time.perf_counter()
+        exact, projected, proj_x, gc, P = [], [], [], None, None
+        Mx, K0x, Kcb = M, K0, K0
+        gnames = ()
+    t_coord = time.perf_counter()
+
     inner = np.ones(n, dtype=bool)
     inner[b] = False
     i = np.flatnonzero(inner)
     if i.size == 0:
         raise ParameterError("craig_bampton: every DOF is a boundary DOF; there is nothing to reduce")
+    if not generalised:
+        # the spring terms must live on b x b only (then K_ii, K_ib and T do not depend on them)
+        for s in model.springs:
+            S = sps.csr_matrix(s.matrix)
+            leak = abs(S[i]).sum() + abs(S[:, i]).sum()
+            if leak != 0:
+                raise ParameterError(f"spring '{s.name}' couples interior DOFs; it must touch boundary DOFs only")
 
-    # the spring terms must live on b x b only (then K_ii, K_ib and T do not depend on them)
-    for s in model.springs:
-        S = sps.csr_matrix(s.matrix)
-        leak = abs(S[i]).sum() + abs(S[:, i]).sum()
-        if leak != 0:
-            raise ParameterError(f"spring '{s.name}' couples interior DOFs; it must touch boundary DOFs only")
-
-    K0 = sps.csr_matrix(model.stiffness)
-    M = sps.csr_matrix(model.mass)
-    Kr, Mr = K0[i], M[i]
+    Kr, Mr = Kcb[i], Mx[i]
     Kii, Kib = Kr[:, i].tocsc(), Kr[:, b].tocsc()
     Mii, Mib = Mr[:, i].tocsc(), Mr[:, b].tocsc()
-    Kbb = K0[b][:, b].toarray()
-    Mbb = M[b][:, b].toarray()
+    Kbb = Kcb[b][:, b].toarray()
+    Mbb = Mx[b][:, b].toarray()
 
     t0 = time.perf_counter()
     try:
-        fact = factorize(Kii, solver, spd=True)
+        fact = _factorize_spd(Kii, solver)
     except ParameterError as exc:
         raise ParameterError(
             f"craig_bampton: K_ii (the stiffness with all boundary DOFs fixed) cannot be factorised: {exc}. "
@@ -348,6 +892,7 @@ def craig_bampton(
     t3 = time.perf_counter()
 
     nb, nq = b.size, lam.size
+    nred = nb + nq
     # K_red = [[K_bb + K_bi Psi, 0], [0, Lambda]]   (K_ib + K_ii Psi = 0 removes the coupling)
     Kbb_red = Kbb + Kib.T @ psi
     Kbb_red = 0.5 * (Kbb_red + Kbb_red.T)
@@ -356,27 +901,83 @@ def craig_bampton(
     Mbb_red = Mbb + MbiPsi + MbiPsi.T + psi.T @ MiiPsi  # M_bb + M_bi Psi + Psi^T M_ib + Psi^T M_ii Psi
     Mbb_red = 0.5 * (Mbb_red + Mbb_red.T)
     Mbq = (Mib.T @ phi) + MiiPsi.T @ phi  # (M_bi + Psi^T M_ii) Phi
-    Kred = np.zeros((nb + nq, nb + nq))
+    del MiiPsi
+    Kred = np.zeros((nred, nred))
     Kred[:nb, :nb] = Kbb_red
     Kred[nb:, nb:] = np.diag(lam)
-    Mred = np.zeros((nb + nq, nb + nq))
+    Mred = np.zeros((nred, nred))
     Mred[:nb, :nb] = Mbb_red
     Mred[:nb, nb:] = Mbq
     Mred[nb:, :nb] = Mbq.T
     Mred[nb:, nb:] = np.eye(nq)
 
+    # rows of the basis T' (in the coordinates x': physical DOFs or [x_rest; g])
+    bpos = np.full(n, -1, dtype=np.int64)
+    bpos[b] = np.arange(nb)
+    ipos = np.full(n, -1, dtype=np.int64)
+    ipos[i] = np.arange(i.size)
+
+    def rows_of(idx):
+        idx = np.asarray(idx, dtype=np.int64)
+        out = np.zeros((idx.size, nred))
+        isb = bpos[idx] >= 0
+        out[np.flatnonzero(isb), bpos[idx[isb]]] = 1.0
+        ii = ipos[idx[~isb]]
+        out[np.flatnonzero(~isb), :nb] = psi[ii]
+        out[np.flatnonzero(~isb), nb:] = phi[ii]
+        return out
+
+    # the springs in the reduced coordinates
+    springs = []
+    proj_red = {}
+    for s, Kp in proj_x:
+        proj_red[s.name] = _restricted_product(Kp, rows_of, nred)
+        if s.value:
+            Kred -= s.value * proj_red[s.name]  # K0_red = T^T K0 T: the projected terms stay separate
+    Kred = 0.5 * (Kred + Kred.T)
+    ranks = {}
+    if generalised:
+        col0 = 0
+        factor_of = {}
+        for s, G, w in exact:
+            Hj = gc.H[:, col0 : col0 + G.shape[1]].tocoo()
+            col0 += G.shape[1]
+            Hred = sps.csr_matrix((Hj.data, (bpos[Hj.row], Hj.col)), shape=(nred, G.shape[1]))
+            if Hj.nnz and np.any(bpos[Hj.row] < 0):
+                raise AssertionError("craig_bampton: an exact spring touches an interior coordinate")
+            factor_of[s.name] = (Hred, w)
+            ranks[s.name] = int(G.shape[1])
+        for s in phys_exact:
+            ranks[s.name] = int(_nonzero_dofs(s.matrix).size)
+        for s in model.springs:
+            if s.name in factor_of:
+                Hred, w = factor_of[s.name]
+                Sred = (Hred @ sps.diags(w) @ Hred.T).tocsr()
+                Sred = (0.5 * (Sred + Sred.T)).tocsr()
+            elif s.name in physical_springs:  # its DOFs are the first (physical) boundary coordinates
+                Sbb = sps.csr_matrix(s.matrix)[phys][:, phys]
+                Sred = sps.block_diag([Sbb, sps.csr_matrix((nred - phys.size, nred - phys.size))], format="csr")
+            else:
+                Sred = sps.csr_matrix(proj_red[s.name])
+            springs.append(Spring(s.name, s.value, Sred, s.unit, s.description))
+    else:
+        for s in model.springs:
+            Sbb = sps.csr_matrix(s.matrix)[b][:, b]
+            ranks[s.name] = int(_nonzero_dofs(s.matrix).size)
+            Sred = sps.block_diag([Sbb, sps.csr_matrix((nq, nq))], format="csr")
+            springs.append(Spring(s.name, s.value, Sred, s.unit, s.description))
+
     T = None
     if keep_expansion or model.damping.kind == "matrix":
-        T = np.zeros((n, nb + nq))
-        T[b, np.arange(nb)] = 1.0
-        T[i, :nb] = psi
-        T[i, nb:] = phi
-
-    springs = []
-    for s in model.springs:
-        Sbb = sps.csr_matrix(s.matrix)[b][:, b]
-        Sred = sps.block_diag([Sbb, sps.csr_matrix((nq, nq))], format="csr")
-        springs.append(Spring(s.name, s.value, Sred, s.unit, s.description))
+        if P is None:
+            T = rows_of(np.arange(n))
+        else:  # T_full = P T': identity rows of P on x_rest, and the pivot rows
+            T = np.empty((n, nred))
+            nr = gc.rest.size
+            T[gc.rest] = rows_of(np.arange(nr))
+            Pp = P[gc.pivots].tocsr()
+            cols = np.unique(Pp.indices)
+            T[gc.pivots] = Pp[:, cols] @ rows_of(cols)
 
     damping = model.damping
     if damping.kind == "matrix":
@@ -385,15 +986,17 @@ def craig_bampton(
         damping = Damping(kind="matrix", ratio=damping.ratio, alpha=damping.alpha, beta=damping.beta, matrix=0.5 * (Cred + Cred.T))
 
     comp = model.dof_component
-    red_comp = tuple(comp[k] if comp is not None else "" for k in b) + ("modal",) * nq
+    ng = len(gnames)
+    nphys = nb - ng
+    red_comp = tuple(comp[k] if comp is not None else "" for k in phys) + (INTERFACE_COMPONENT,) * ng + ("modal",) * nq
     reduced = StationaryModel(
         mass=Mred,
         stiffness=Kred,
         springs=tuple(springs),
         damping=damping,
         nodes=model.nodes,
-        dof_node=np.concatenate([model.dof_node[b], -np.ones(nq, dtype=int)]),
-        dof_direction=tuple(model.dof_direction[k] for k in b) + ("q",) * nq,
+        dof_node=np.concatenate([model.dof_node[phys], -np.ones(ng + nq, dtype=int)]),
+        dof_direction=tuple(model.dof_direction[k] for k in phys) + ("q",) * (ng + nq),
         contacts=model.contacts,
         dof_component=red_comp,
         expansion=T if keep_expansion else None,
@@ -402,13 +1005,29 @@ def craig_bampton(
         full_stiffness=model.stiffness,
         name=f"{model.name} (Craig-Bampton)",
     )
+    assert nphys == phys.size
+    interior_full = gc.rest[i] if generalised else i
+    if generalised:
+        treatment = {s.name: ("generalised" if s.name in factor_of else "physical" if s.name in physical_springs else "projected")
+                     for s in model.springs}
+    else:
+        treatment = {s.name: "physical" for s in model.springs}
     t4 = time.perf_counter()
     return ReductionResult(
         model=reduced,
-        boundary=b,
-        interior=i,
+        boundary=np.asarray(phys, dtype=int),
+        interior=np.asarray(interior_full, dtype=int),
         mode_frequencies_hz=np.sqrt(lam) / (2 * math.pi),
         cutoff_hz=cut,
         solver=fact.method,
-        seconds=dict(factorize=t1 - t0, modes=t2 - t1, constraint_modes=t3 - t2, total=t4 - t_start),
+        seconds=dict(springs=t_springs - t_start, coordinates=t_coord - t_springs, factorize=t1 - t0, modes=t2 - t1,
+                     constraint_modes=t3 - t2, total=t4 - t_start),
+        boundary_springs=boundary_springs,
+        exact_springs=tuple(s.name for s in model.springs if treatment[s.name] != "projected"),
+        projected_springs=tuple(s.name for s in projected),
+        spring_ranks=ranks,
+        spring_treatment=treatment,
+        pivots=gc.pivots if generalised else np.zeros(0, dtype=int),
+        generalised_springs=gnames,
+        coordinate_change=P,
     )
