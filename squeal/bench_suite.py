@@ -59,12 +59,20 @@ def bench_eigen(report):
     report.record("eigen_full_s", t_full)
     report.target("full solve >= 20x faster than naive eig(A, B)", t_naive / t_full >= 20,
                   f"naive QZ {t_naive:.2f} s, full (real companion, dgeev) {t_full:.3f} s, ratio {t_naive / t_full:.1f}")
+    fi = naive.frequency_hz[i]
+    inband = (fi >= 500) & (fi <= 10000)
+    err_band = np.max((np.abs(naive.eigenvalues[i] - full.eigenvalues[j]) / np.abs(naive.eigenvalues[i]))[inband])
     report.target("full solve eigenvalues equal naive to 1e-8 relative", err <= 1e-8 and len(naive) == len(full),
-                  f"max relative difference {err:.2e} over {len(full)} eigenvalues")
-    # projected path accuracy in the band
+                  f"max relative difference {err:.2e} over {len(full)} eigenvalues ({err_band:.2e} over the "
+                  f"{int(inband.sum())} in 500-10000 Hz)")
+    # projected path accuracy in the band, away from the point where its basis was enriched
     lo, hi = 500.0, 10000.0
-    proj = model.projected.solve(point)
-    fb, pb = full.band(lo, hi), proj.band(lo - 200, hi + 200)
+    names = list(system.spring_values)
+    new = model.point(0.55, 3.0, {names[0]: 1.3 * system.spring_values[names[0]]} if names else None)
+    report.line(f"  projected path checked at mu = 0.55, Omega = 3 rad/s" + (f", {names[0]} x 1.3" if names else "")
+                + " (its basis is enriched at mu = 0.7, Omega = 6.2)")
+    proj = model.projected.solve(new)
+    fb, pb = spectrum(system.at(new), solve_standard).band(lo, hi), proj.band(lo - 200, hi + 200)
     i, j = match_eigenvalues(fb.eigenvalues, pb.eigenvalues)
     df = np.max(np.abs(pb.frequency_hz[j] / fb.frequency_hz[i] - 1))
     ds = np.max(np.abs(pb.sigma[j] - fb.sigma[i])) / max(np.max(np.abs(fb.sigma)), 1e-300)
@@ -73,8 +81,6 @@ def bench_eigen(report):
     report.target("projected path: sigma within 1 % of the largest |sigma|", ds <= 1e-2,
                   f"max {100 * ds:.3f} % (largest |sigma| {np.max(np.abs(fb.sigma)):.4g} 1/s)")
     # (b) re-evaluation at a new operating point
-    names = list(system.spring_values)
-    new = model.point(0.55, 3.0, {names[0]: 1.3 * system.spring_values[names[0]]} if names else None)
     t_re = best_of(lambda: model.projected.solve(new), repeat=5)
     report.target("re-evaluation at new (mu, Omega, stiffness) under 100 ms (projected)", t_re < 0.1,
                   f"{1e3 * t_re:.1f} ms for a {model.projected.basis.shape[1]}-mode basis")
