@@ -89,8 +89,10 @@ def _stationary_from_config(cfg: dict):
         from .stationary.brake import build_reference_brake
         from .stationary.model import Damping
 
+        springs = dict(cfg.get("springs", {}))
+        factor = springs.pop("friction_layer_factor", st["friction_layer_factor"])  # a term like the springs
         wrapper = build_reference_brake(
-            st["mesh"], st["pad_modulus"], st["friction_layer_factor"], dict(cfg.get("springs", {})) or None,
+            st["mesh"], st["pad_modulus"], factor, springs or None,
             Damping("modal", cfg["analysis"]["stationary_damping_ratio"]), pad_anisotropy=st["pad_anisotropy"],
         )
         model = wrapper.model

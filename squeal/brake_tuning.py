@@ -123,7 +123,7 @@ def tune_springs(
             lo.append(math.log10(v) - decades)
             hi.append(math.log10(v) + decades)
     lo, hi = np.array(lo), np.array(hi)
-    total = samples + refine_rounds * 2 * len(names) * 2 + 2
+    total = 2 ** max(int(math.ceil(math.log2(max(samples, 2)))), 1) + refine_rounds * 2 * len(names) * 2 + 2
     count = [0]
 
     def evaluate(x):
@@ -137,7 +137,8 @@ def tune_springs(
     x0 = np.log10([float(defaults[n]) for n in names])
     best_x, best_c = x0, evaluate(x0)
     default_c = best_c
-    pts = qmc.scale(qmc.Sobol(len(names), scramble=True, seed=seed).random(samples), lo, hi)
+    m = max(int(math.ceil(math.log2(max(samples, 2)))), 1)  # Sobol' balance needs a power of 2
+    pts = qmc.scale(qmc.Sobol(len(names), scramble=True, seed=seed).random_base2(m), lo, hi)
     for x in pts:
         c = evaluate(x)
         if c < best_c:
