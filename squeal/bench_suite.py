@@ -116,3 +116,17 @@ def bench_stationary(report):
             report.target("fine model >= 200,000 DOFs under 8 GB", model.n >= 200_000 and rss < 8192,
                           f"{model.n} DOFs, peak RSS {rss / 1024:.2f} GiB")
         del model, red
+
+
+@register("fmu")
+def bench_fmu(report):
+    """Issue 6: a doStep with changed inputs on the default brake's projected system, and the build."""
+    from fmu.bench import bench_fmu as run_fmu
+
+    model = _default_model(report)
+    r = run_fmu(model.projected.system, mu=0.7, omega=6.2, band_hz=(500.0, 10000.0))
+    report.record("fmu", r)
+    report.target("FMU doStep with changed inputs under 100 ms", r["step_changed_median_s"] < 0.1,
+                  f"median {1e3 * r['step_changed_median_s']:.1f} ms (max {1e3 * r['step_changed_max_s']:.1f} ms) "
+                  f"for {r['n']} projected DOFs; library solve {1e3 * r['library_solve_median_s']:.1f} ms")
+    report.target("FMU build under 30 s", r["build_s"] < 30, f"{r['build_s']:.2f} s (frozen model built beforehand)")
