@@ -1,0 +1,318 @@
+"""``verify``: predicted unstable modes against time integration (ladder steps 5 and 6).
+
+For each of the top predicted unstable modes (largest noise index above the threshold):
+
+1. start the motion on that mode alone: the real part of its first-order eigenvector
+   ``Re[phi, lambda phi]`` (the prediction chooses the excitation, the span and the sampling;
+   nothing else of it reaches the estimate);
+2. integrate Eq. 24 (:func:`transient.linear.simulate`, the matrices of the eigen solve);
+3. integrate the untransformed disc-frame equations from the same physical state
+   (:class:`transient.discframe.DiscFrameModel`);
+4. estimate sigma and omega from each record of contact-node displacements by the matrix
+   pencil (:func:`transient.estimate.estimate_mode`), with the data-based uncertainty, and
+   compare the physical trajectories of the two simulations sample by sample.
+
+With no unstable mode, ``stable="least_damped"`` verifies the decay of the least-damped modes
+instead (``"error"``, the default, refuses).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from squeal.eigen import solve_standard, spectrum
+
+from .discframe import DiscFrameModel
+from .errors import NoUnstableModeError, TransientError
+from .estimate import EnvelopeFit, ModeEstimate, envelope_fit, estimate_mode
+from .integrate import Limits, Response
+from .linear import LinearModel, mode_state, simulate
+
+__all__ = ["ModeCheck", "VerificationResult", "verify", "plot_verification", "span_for"]
+
+
+@dataclass(frozen=True)
+class ModeCheck:
+    """One predicted mode against its simulations.
+
+    predicted : eigenvalue lambda = sigma + i omega of the eigen solve.
+    eq24, disc_frame : estimates from the Eq. 24 and disc-frame records (disc_frame None if skipped).
+    trajectory_difference : max over samples of |x_eq24 - x_disc| / max |x_eq24| (contact displacements).
+    index : position of the mode in the spectrum of the point (after the band selection, if any).
+    """
+
+    index: int
+    predicted: complex
+    noise_index: float
+    eq24: ModeEstimate
+    eq24_response: Response
+    disc_frame: ModeEstimate | None
+    disc_response: Response | None
+    trajectory_difference: float | None
+    envelope: EnvelopeFit | None
+    disc_envelope: EnvelopeFit | None
+
+    @staticmethod
+    def _rel(a: float, b: float) -> float:
+        return abs(a - b) / abs(b) if b != 0 else float("inf")
+
+    @property
+    def sigma_error(self) -> float:
+        """|sigma_eq24 - sigma_predicted| / |sigma_predicted|."""
+        return self._rel(self.eq24.sigma, self.predicted.real)
+
+    @property
+    def omega_error(self) -> float:
+        return self._rel(self.eq24.omega, self.predicted.imag)
+
+    @property
+    def disc_sigma_error(self) -> float | None:
+        return None if self.disc_frame is None else self._rel(self.disc_frame.sigma, self.predicted.real)
+
+    @property
+    def disc_omega_error(self) -> float | None:
+        return None if self.disc_frame is None else self._rel(self.disc_frame.omega, self.predicted.imag)
+
+    def to_dict(self) -> dict:
+        def est(e):
+            return None if e is None else {"sigma": e.sigma, "omega": e.omega, "sigma_err": e.sigma_err,
+                                           "omega_err": e.omega_err, "frequency_hz": e.frequency_hz,
+                                           "energy_share": e.energy_share, "residual": e.residual}
+
+        return {
+            "index": self.index, "predicted_sigma": self.predicted.real, "predicted_omega": self.predicted.imag,
+            "predicted_frequency_hz": self.predicted.imag / (2 * math.pi), "noise_index": self.noise_index,
+            "eq24": est(self.eq24), "disc_frame": est(self.disc_frame),
+            "sigma_rel_error": self.sigma_error, "omega_rel_error": self.omega_error,
+            "disc_sigma_rel_error": self.disc_sigma_error, "disc_omega_rel_error": self.disc_omega_error,
+            "trajectory_difference": self.trajectory_difference,
+            "t_end": float(self.eq24_response.t[-1]), "samples": int(self.eq24_response.t.size),
+            "seconds_eq24": self.eq24_response.wall_time,
+            "seconds_disc_frame": None if self.disc_response is None else self.disc_response.wall_time,
+        }
+
+
+@dataclass(frozen=True)
+class VerificationResult:
+    """Predicted against simulated modes at one operating point.
+
+    stable : True when no mode passed the threshold and the least-damped ones were checked.
+    """
+
+    point: object
+    checks: tuple
+    stable: bool
+    seconds: float
+    notes: tuple = field(default=())
+
+    def passed(self, sigma_tol: float = 0.02, omega_tol: float = 1e-3, disc_sigma_tol: float = 0.03) -> bool:
+        """Every check within the tolerances of issue 5 (relative)."""
+        for c in self.checks:
+            if not (c.sigma_error <= sigma_tol and c.omega_error <= omega_tol):
+                return False
+            if c.disc_frame is not None and not c.disc_sigma_error <= disc_sigma_tol:
+                return False
+        return True
+
+    def table(self) -> str:
+        """A plain-text table: predicted and simulated sigma, omega and relative errors."""
+        head = (f"{'f_Hz':>10} {'sigma_pred':>11} {'sigma_eq24':>11} {'rel':>8} {'sigma_disc':>11} {'rel':>8} "
+                f"{'omega_rel':>9} {'disc_om':>9} {'traj':>8}")
+        rows = [f"mu = {self.point.mu:g}, Omega = {self.point.omega:g} rad/s"
+                + (" (stable: least-damped modes)" if self.stable else ""), head]
+        for c in self.checks:
+            d = c.disc_frame
+            rows.append(
+                f"{c.predicted.imag / (2 * math.pi):>10.2f} {c.predicted.real:>11.5g} {c.eq24.sigma:>11.5g} "
+                f"{c.sigma_error:>8.1e} {(d.sigma if d else float('nan')):>11.5g} "
+                f"{(c.disc_sigma_error if d else float('nan')):>8.1e} {c.omega_error:>9.1e} "
+                f"{(c.disc_omega_error if d else float('nan')):>9.1e} "
+                f"{(c.trajectory_difference if c.trajectory_difference is not None else float('nan')):>8.1e}"
+            )
+        return "\n".join(rows)
+
+    def to_dict(self) -> dict:
+        return {"mu": self.point.mu, "omega": self.point.omega, "springs": dict(self.point.springs),
+                "stable": self.stable, "seconds": self.seconds, "notes": list(self.notes),
+                "passed": self.passed(), "modes": [c.to_dict() for c in self.checks]}
+
+
+def span_for(eigenvalue: complex, *, growth: float = 1.0, min_cycles: float = 40, max_cycles: float = 300,
+             samples_per_period: int = 16) -> tuple[float, float]:
+    """(t_end, dt) for a mode: ``growth / |sigma|`` clipped to [min_cycles, max_cycles] periods."""
+    lam = complex(eigenvalue)
+    if not (np.isfinite(lam) and lam.imag > 0):
+        raise TransientError(f"need an oscillating mode (omega > 0) but found {lam}")
+    if not (0 < min_cycles <= max_cycles) or samples_per_period < 4:
+        raise TransientError("need 0 < min_cycles <= max_cycles and samples_per_period >= 4")
+    period = 2 * math.pi / lam.imag
+    t = growth / abs(lam.real) if lam.real != 0 else math.inf
+    t = min(max(t, min_cycles * period), max_cycles * period)
+    return t, period / samples_per_period
+
+
+def verify(brake, point, *, top: int = 3, noise_index_threshold: float = 0.0, band_hz=None, disc=None, damping=None,
+           disc_frame: bool = True, stable: str = "error", growth: float = 1.0, min_cycles: float = 40,
+           max_cycles: float = 300, samples_per_period: int = 16, method: str = "auto", rtol: float = 1e-10,
+           limits: Limits = Limits(), solver=solve_standard) -> VerificationResult:
+    """Verify the top predicted unstable modes of *brake* at *point* by time integration.
+
+    Parameters
+    ----------
+    brake : CoupledBrake
+    point : OperatingPoint (``brake.system.point(mu, Omega, springs)``)
+    top : how many modes (largest noise index first).
+    noise_index_threshold : only modes with noise index above it count as unstable.
+    band_hz : (low, high), optional
+        Only modes with a frequency in this band (Hz) are candidates (e.g. the analysis band:
+        a reduced model has spurious unstable modes far above it).
+    disc, damping : the disc modes and the stationary damping matrix the brake was coupled with,
+        needed by the disc-frame equations (default: ``brake.disc`` / ``brake.damping`` when the
+        brake carries them, else the damping of ``brake.stationary.damping``); they are checked
+        against the brake's Eq. 24 at Omega = 0.
+    disc_frame : also integrate the disc-frame equations (step 6).
+    stable : ``"error"`` (no unstable mode -> :class:`NoUnstableModeError`) or ``"least_damped"``.
+    growth, min_cycles, max_cycles, samples_per_period : span and sampling (:func:`span_for`).
+    method, rtol, limits : integration (every run is bounded by *limits*); ``"auto"``: DOP853, or
+        where the model is stiff the exact ``expm`` stepping for Eq. 24 and Radau for the
+        disc frame (:func:`~transient.integrate.choose_method`).
+    solver : eigen solver for the prediction.
+    """
+    start = time.perf_counter()
+    if not (isinstance(top, (int, np.integer)) and top >= 1):
+        raise TransientError(f"top must be an integer >= 1 but found {top!r}")
+    if stable not in ("error", "least_damped"):
+        raise TransientError(f"stable must be 'error' or 'least_damped' but found '{stable}'")
+    thr = float(noise_index_threshold)
+    if not math.isfinite(thr):
+        raise TransientError(f"noise_index_threshold must be finite but found {noise_index_threshold}")
+    system = brake.system.at(point)
+    spec = spectrum(system, solver, point=point)
+    sigma_top = float(spec.sigma.max())  # over all modes, in band or not
+    if band_hz is not None:
+        lo, hi = (float(v) for v in band_hz)
+        if not (0 <= lo < hi):
+            raise TransientError(f"band_hz must be (low, high) with 0 <= low < high but found {band_hz}")
+        spec = spec.band(lo, hi)
+        if len(spec) == 0:
+            raise NoUnstableModeError(f"no mode at all in the band {lo:g}-{hi:g} Hz")
+    unstable = spec.unstable()
+    unstable = unstable[spec.noise_index[unstable] > thr]
+    is_stable = unstable.size == 0
+    notes = []
+    if is_stable:
+        if stable == "error":
+            raise NoUnstableModeError(
+                f"no unstable mode to verify at mu = {point.mu:g}, Omega = {point.omega:g} rad/s "
+                f"(noise index threshold {thr:g}; largest noise index {spec.noise_index.max():.3g}); "
+                "use stable='least_damped' to check the decay of the least-damped modes"
+            )
+        chosen = np.argsort(-spec.sigma, kind="stable")[:top]
+        notes.append("no unstable mode: the least-damped modes are checked (decay)")
+    else:
+        chosen = unstable[:top]
+    plans = []  # spans first: a mode that cannot be verified is refused before any expensive set-up
+    for i in chosen:
+        lam = complex(spec.eigenvalues[i])
+        t_end, dt = span_for(lam, growth=growth, min_cycles=min_cycles, max_cycles=max_cycles,
+                             samples_per_period=samples_per_period)
+        plans.append((i, lam, _dominance_limit(lam, sigma_top, t_end, notes), dt))
+    model = LinearModel(system)
+    df_model = DiscFrameModel.from_brake(brake, point, disc=disc, damping=damping) if disc_frame else None
+    checks = []
+    for i, lam, t_end, dt in plans:
+        z0 = mode_state(lam, spec.vectors[:, i])
+        r24 = simulate(brake, point, z0, t_end, dt=dt, method=method, rtol=rtol, limits=limits, model=model)
+        e24 = estimate_mode(r24.t, r24.displacement)
+        env = _envelope(r24)
+        rdf = edf = diff = envd = None
+        if df_model is not None:
+            rdf = df_model.simulate(df_model.state_from_brake(brake, z0), t_end, dt=dt, method=method, rtol=rtol,
+                                    limits=limits)
+            edf = estimate_mode(rdf.t, rdf.displacement)
+            diff = float(np.max(np.abs(rdf.displacement - r24.displacement)) / np.max(np.abs(r24.displacement)))
+            envd = _envelope(rdf, env.channel if env is not None else None)
+        checks.append(ModeCheck(int(i), lam, float(spec.noise_index[i]), e24, r24, edf, rdf, diff, env, envd))
+    return VerificationResult(point, tuple(checks), is_stable, time.perf_counter() - start, tuple(notes))
+
+
+#: ln of how much a faster-growing mode, excited only by rounding and integration error
+#: (~1e-10 relative), may grow relative to the mode under test during a run (e^10 ~ 2e4: it
+#: stays below ~1e-6 of it).
+DOMINANCE_BUDGET = 10.0
+
+
+def _dominance_limit(lam: complex, sigma_top: float, t_end: float, notes: list) -> float:
+    """Shorten the span so that modes growing faster than *lam* cannot take over the record."""
+    gap = sigma_top - lam.real
+    if gap <= 0 or gap * t_end <= DOMINANCE_BUDGET:
+        return t_end
+    limit = DOMINANCE_BUDGET / gap
+    period = 2 * math.pi / lam.imag
+    if limit < 5 * period:
+        raise TransientError(
+            f"the mode at {lam.imag / (2 * math.pi):.1f} Hz (sigma {lam.real:.4g} 1/s) cannot be verified in the time "
+            f"domain: a mode growing faster by {gap:.4g} 1/s (largest sigma {sigma_top:.4g} 1/s) would overtake its "
+            f"record after {limit:.3g} s, fewer than 5 periods; verify the faster modes (no band) or remove them from the model"
+        )
+    notes.append(f"{lam.imag / (2 * math.pi):.1f} Hz: span shortened to {limit:.4g} s ({limit / period:.0f} periods) "
+                 "so that faster-growing modes stay negligible")
+    return limit
+
+
+def _envelope(r: Response, channel: int | None = None) -> EnvelopeFit | None:
+    try:
+        return envelope_fit(r.t, r.displacement, channel=channel)
+    except TransientError:
+        return None
+
+
+def plot_verification(result: VerificationResult, path) -> None:
+    """PNG: per mode, the log-envelope of the simulated records against the predicted exponential
+    (left) and their deviation from it (right)."""
+    from matplotlib.figure import Figure  # no pyplot: no global back-end state is touched
+
+    from squeal.io import atomic_write
+
+    checks = result.checks
+    if not checks:
+        raise TransientError("nothing to plot: the result has no checks")
+    fig = Figure(figsize=(12, 3.3 * len(checks)))
+    axes = fig.subplots(len(checks), 2, squeeze=False)
+    p = result.point
+    fig.suptitle(f"Time-domain verification, mu = {p.mu:g}, Omega = {p.omega:g} rad/s"
+                 + (" (stable: decay of the least-damped modes)" if result.stable else ""), fontsize=12)
+    for row, c in zip(axes, checks):
+        lam = c.predicted
+        ax, axd = row
+        for env, label, style in ((c.envelope, "Eq. 24 (transformed)", dict(color="C0", lw=2.2)),
+                                  (c.disc_envelope, "disc frame (untransformed)", dict(color="C1", lw=1.2, ls="--"))):
+            if env is None:
+                continue
+            t_ms = 1e3 * env.t
+            anchor = env.log_amplitude[0] - lam.real * env.t[0]
+            ax.plot(t_ms, env.log_amplitude - anchor, label=label, **style)
+            axd.plot(t_ms, env.log_amplitude - anchor - lam.real * env.t, label=label, **style)
+        if c.envelope is not None:
+            t = np.array([c.envelope.t[0], c.envelope.t[-1]])
+            ax.plot(1e3 * t, lam.real * t, color="k", lw=0.9, ls=":", label=f"predicted e^(sigma t), sigma = {lam.real:.4g} 1/s")
+        axd.axhline(0.0, color="k", lw=0.9, ls=":")
+        ax.set_xlabel("t (ms)")
+        ax.set_ylabel("log envelope (rel. to start)")
+        axd.set_xlabel("t (ms)")
+        axd.set_ylabel("log envelope - predicted")
+        err_d = "" if c.disc_frame is None else f"; disc frame sigma {c.disc_frame.sigma:.5g} ({c.disc_sigma_error:.1e})"
+        ax.set_title(f"{lam.imag / (2 * math.pi):.1f} Hz: sigma pred {lam.real:.5g}, Eq. 24 {c.eq24.sigma:.5g} "
+                     f"(rel {c.sigma_error:.1e}){err_d}", fontsize=8.5)
+        traj = "" if c.trajectory_difference is None else f", trajectories differ by {c.trajectory_difference:.1e}"
+        axd.set_title(f"omega pred {lam.imag:.6g} rad/s, Eq. 24 rel err {c.omega_error:.1e}{traj}", fontsize=8.5)
+        ax.legend(fontsize=7.5, loc="best")
+        ax.grid(alpha=0.3)
+        axd.grid(alpha=0.3)
+        axd.ticklabel_format(axis="y", style="sci", scilimits=(-2, 2))
+    fig.tight_layout(rect=(0, 0, 1, 0.97))
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
