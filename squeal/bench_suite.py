@@ -130,3 +130,28 @@ def bench_fmu(report):
                   f"median {1e3 * r['step_changed_median_s']:.1f} ms (max {1e3 * r['step_changed_max_s']:.1f} ms) "
                   f"for {r['n']} projected DOFs; library solve {1e3 * r['library_solve_median_s']:.1f} ms")
     report.target("FMU build under 30 s", r["build_s"] < 30, f"{r['build_s']:.2f} s (frozen model built beforehand)")
+
+
+@register("transient")
+def bench_transient(report):
+    """Issue 5: verification of the default case, and solve_ivp against exact expm stepping."""
+    from transient import benchmark_expm, verify
+
+    from .minimal import two_dof, two_dof_threshold
+
+    sys2 = two_dof(c=0.0)
+    r = benchmark_expm(sys2.at(sys2.point(1.3 * two_dof_threshold(), 0.0)), t_end=0.05)
+    report.record("transient_expm_2dof", r)
+    report.line(f"  2-DOF: solve_ivp ({r['method']}, rtol {r['rtol']:g}) {r['seconds_solve_ivp']:.3f} s, expm stepping "
+                f"{r['seconds_expm']:.3f} s (ratio {r['speed_ratio']:.1f}), max relative difference {r['max_rel_error']:.2e}")
+    model = _default_model(report)
+    t0 = time.perf_counter()
+    try:
+        res = verify(model.brake, model.point(0.7, 6.2), top=3, band_hz=(500.0, 10000.0))
+        ok = res.passed()
+        detail = f"{time.perf_counter() - t0:.1f} s; " + "; ".join(
+            f"{c.predicted.imag / (2 * np.pi):.0f} Hz: sigma {100 * c.sigma_error:.2f} %" for c in res.checks)
+    except ValueError as exc:  # e.g. out-of-band modes that grow far faster than the band's
+        ok, detail = False, f"not verifiable: {exc}"
+    report.target("default case: top 3 unstable modes verified in the time domain under 60 s",
+                  ok and time.perf_counter() - t0 < 60, detail)

@@ -275,6 +275,35 @@ def _cmd_bench(args) -> int:
     return 0
 
 
+def _cmd_verify(args) -> int:
+    from pathlib import Path
+
+    from transient import plot_verification, verify
+
+    from .analysis import build_model
+    from .io import write_json
+
+    cfg = _load(args)
+    say = _say(args.quiet)
+    model = build_model(cfg, projected=False, progress=say)
+    a = cfg["analysis"]
+    out = Path(args.out)
+    for omega in a["disc_speeds"]:
+        for mu in a["friction_coefficient"]:
+            point = model.point(mu, omega)
+            say(f"time integration of the top {args.top} unstable modes at mu = {mu:g}, Omega = {omega:g} rad/s")
+            res = verify(model.brake, point, top=args.top, noise_index_threshold=args.threshold,
+                         band_hz=tuple(a["band_hz"]), stable="least_damped")
+            print(res.table())
+            for note in res.notes:
+                print(f"  note: {note}")
+            stem = f"verify_mu{mu:g}_omega{omega:g}"
+            plot_verification(res, out / f"{stem}.png")
+            write_json(out / f"{stem}.json", res.to_dict())
+            print(f"wrote {out / (stem + '.png')} and {out / (stem + '.json')}")
+    return 0
+
+
 def _cmd_fmu_build(args) -> int:
     from .fmu_export import build_from_config
 
@@ -342,6 +371,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="squeal-out", help="output folder")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=_cmd_sweep)
+
+    p = sub.add_parser("verify", help="time integration (Eq. 24 and the disc-frame equations) of the predicted unstable modes")
+    p.add_argument("config", nargs="?")
+    p.add_argument("--top", type=int, default=3, help="unstable modes to verify, by noise index (default 3)")
+    p.add_argument("--threshold", type=float, default=0.0, help="noise-index threshold (default 0)")
+    p.add_argument("--out", default="squeal-out")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=_cmd_verify)
 
     p = sub.add_parser("tune", help="tune the Table III stiffnesses so unstable modes fall in the Table IV bands + 200 Hz")
     p.add_argument("config", nargs="?")
