@@ -94,7 +94,9 @@ def test_mesh_presets():
     assert 2_000 <= dofs(coarse) <= 10_000
     assert dofs(fine) >= 200_000
     assert len(coarse.contact_nodes) == contact_count(brake.PAD_DIVISIONS["coarse"]) == 64
-    assert fine.pad_divisions == (17, 41)  # dense: from the 2.8 mm element size
+    # the fine mesh keeps a moderate contact grid: its constraint modes (dense, interior x boundary)
+    # would need ~7.4 GB with the 1512 contact nodes of a 2.6 mm pad grid
+    assert fine.pad_divisions == brake.PAD_DIVISIONS["fine"] == (10, 20)
     assert len(fine.contact_nodes) == contact_count(fine.pad_divisions)
     with pytest.raises(ParameterError, match="did you mean 'coarse'"):
         brake.brake_mesh("corse")

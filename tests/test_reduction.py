@@ -4,7 +4,12 @@ The test structure is a steel bar (160 x 40 x 8 mm, scikit-fem linear tetrahedra
 lying above the disc at r = 90..130 mm: a "pad" patch of 35 contact nodes in the middle of its
 lower face, two pins to ground (spring "mount", r/theta/z at 4 top nodes) and a piston (spring
 "piston", z at the top centre). The two 50 mm wings beyond the pins are free, so the
-fixed-interface modes start low (2.7 kHz) and the reduction has something to do.
+fixed-interface modes start low (2.7 kHz) and the reduction has something to do. Its springs
+are diagonal, so the generalised boundary (the default) spans the same space as the physical one.
+
+The generalised boundary is tested on ``two_blocks``: a pad block (hex8, with contact nodes and a
+bottom "friction layer" term of rank ~700) on a calliper plate, joined and grounded by
+area-averaged springs of total rank 15 (3834 DOFs; 1119 with ``coarse=True``).
 """
 
 from __future__ import annotations
@@ -19,16 +24,27 @@ import scipy.sparse as sps
 import scipy.sparse.linalg as spla
 
 skfem = pytest.importorskip("skfem", reason="the test structure is meshed with scikit-fem")
-from skfem.models.elasticity import lame_parameters, linear_elasticity  # noqa: E402
+from skfem.models.elasticity import lame_parameters, linear_elasticity
 
-from squeal.errors import ParameterError  # noqa: E402
-from squeal.stationary import Contacts, Damping, Nodes, Spring, StationaryModel
+from squeal.errors import ParameterError
+from squeal.stationary import (
+    Contacts,
+    Damping,
+    Nodes,
+    Spring,
+    StationaryModel,
+    linsolve,
+)
 from squeal.stationary import damping as damping_mod
-from squeal.stationary import linsolve
 from squeal.stationary.damping import complex_stiffness_factor, damping_matrix
 from squeal.stationary.importing import cylindrical_rotation
 from squeal.stationary.linsolve import factorize, pardiso_available, positive_definite
-from squeal.stationary.reduction import boundary_dofs, craig_bampton, generalised_coordinates, low_rank_factor
+from squeal.stationary.reduction import (
+    boundary_dofs,
+    craig_bampton,
+    generalised_coordinates,
+    low_rank_factor,
+)
 
 BAND_TOP = 10e3
 
@@ -278,7 +294,7 @@ def test_default_cutoff_is_two_and_a_half_times_the_band_top(bar, full_hz):
 
 
 def test_changing_a_spring_in_the_reduced_model_equals_reducing_the_rebuilt_model(bar, reduced):
-    new = dict(mount=5e7, piston=3e5)
+    new = {"mount": 5e7, "piston": 3e5}
     a = eig_hz(reduced.model.with_springs(**new))
     b = eig_hz(craig_bampton(bar.with_springs(**new), cutoff_hz=35e3).model)
     assert np.max(np.abs(a - b) / b) < 1e-8
@@ -486,7 +502,7 @@ def test_two_blocks_boundary_is_contacts_plus_total_spring_rank(blocks, blocks_r
 
 def test_two_blocks_changing_an_exact_spring_equals_reducing_the_rebuilt_model(blocks, blocks_reduced):
     """(b) the exact springs stay separate: new values in the reduced model = reducing the rebuilt model."""
-    new = dict(pad_calliper_z=3e9, pad_calliper_theta=5e6, mount=2e7)
+    new = {"pad_calliper_z": 3e9, "pad_calliper_theta": 5e6, "mount": 2e7}
     a = eig_hz(blocks_reduced.model.with_springs(**new))
     b = eig_hz(craig_bampton(blocks.with_springs(**new), cutoff_hz=35e3).model)
     assert np.max(np.abs(a - b) / b) < 1e-8
@@ -525,9 +541,9 @@ def test_two_blocks_projected_spring_is_a_galerkin_projection(blocks):
     res = craig_bampton(blocks, cutoff_hz=60e3)
     errors = {}
     for factor in (1.0, 2.0, 0.5):
-        ref = sparse_hz(blocks, dict(layer_factor=factor))
+        ref = sparse_hz(blocks, {"layer_factor": factor})
         sel = ref < BAND_TOP
-        got = eig_hz(res.model, dict(layer_factor=factor))[: sel.sum()]
+        got = eig_hz(res.model, {"layer_factor": factor})[: sel.sum()]
         errors[factor] = np.max(np.abs(got - ref[sel]) / ref[sel])
         # Galerkin: the frequencies are upper bounds
         assert np.all(got >= ref[sel] * (1 - 1e-9))
@@ -538,13 +554,13 @@ def test_two_blocks_projected_spring_is_a_galerkin_projection(blocks):
 
 def test_a_physical_spring_is_exact_at_any_value(blocks_coarse):
     """``physical_springs``: the layer's DOFs on the boundary, exact at every factor (and a bigger boundary)."""
-    kw = dict(cutoff_hz=35e3, physical_springs=("layer_factor",))
+    kw = {"cutoff_hz": 35e3, "physical_springs": ("layer_factor",)}
     res = craig_bampton(blocks_coarse, **kw)
     assert res.spring_treatment["layer_factor"] == "physical" and res.projected_springs == ()
     layer_dofs = np.unique(sps.coo_matrix(blocks_coarse.spring("layer_factor").matrix).row)
     assert np.array_equal(res.boundary, np.union1d(np.concatenate(blocks_coarse.contact_dofs()), layer_dofs))
     assert res.n_boundary == res.boundary.size + 15
-    a = eig_hz(res.model, dict(layer_factor=2.0))
+    a = eig_hz(res.model, {"layer_factor": 2.0})
     b = eig_hz(craig_bampton(blocks_coarse.with_springs(layer_factor=2.0), **kw).model)
     assert np.max(np.abs(a - b) / b) < 1e-8
 

@@ -146,7 +146,7 @@ friction-layer face on z = +-h/2, ``pad_outboard`` (side +1) and ``pad_inboard``
 
 Mesh density
 ------------
-``mesh="coarse"`` (target element size 15 mm, for tests), ``"default"`` (7 mm), ``"fine"``
+``mesh="coarse"`` (target element size 15 mm, for tests), ``"default"`` (7 mm), ``"fine"`` (2.6 mm, pad grid 10 x 20)
 (2.8 mm, for benchmarks), or a target element size in metres, sets the element size of
 everything but the pads and back plates; ``pad_divisions`` sets their (r, theta) grid
 (:data:`PAD_DIVISIONS`: coarse (3, 7), default (5, 10), fine and sizes given in metres: from the
@@ -218,11 +218,11 @@ COMPONENTS = (
 _C = {name: i for i, name in enumerate(COMPONENTS)}
 
 #: Target element sizes (m) of the named mesh densities.
-MESH_SIZES = {"coarse": 0.015, "default": 0.007, "fine": 0.0028}
+MESH_SIZES = {"coarse": 0.015, "default": 0.007, "fine": 0.0026}
 
 #: Elements (n_r, n_theta) across each pad's friction face of the named mesh densities (None:
 #: from the element size). The contact nodes are the (n_r + 1)(n_theta + 1) nodes of each face.
-PAD_DIVISIONS = {"coarse": (3, 7), "default": (5, 10), "fine": None}
+PAD_DIVISIONS = {"coarse": (3, 7), "default": (5, 10), "fine": (10, 20)}
 
 #: Default interface-spring values (N/m; the layer factor is dimensionless and set separately).
 DEFAULT_SPRINGS = {

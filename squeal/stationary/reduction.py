@@ -82,7 +82,12 @@ physical one) needs more modes: largest error below 10 kHz, 25 / 35 kHz cut-off,
 ``tests/test_reduction.py`` 0.61 / 0.21 %, two-block test model 3.3 / 0.35 % (60 kHz: 0.035 %),
 default reference brake 0.63 / 0.20 %.
 
-TIMINGS
+Measured (2 shared cores, load 3-5 from other jobs, OPENBLAS_NUM_THREADS=1, wall / CPU s, default
+25 kHz cut-off, block eigen solver): default reference brake (22,596 DOFs, 132 contact nodes:
+boundary 396 + 80 g, 94 modes, 570 reduced DOFs) 11.3 / 11.1 with SuperLU (factorise 1.8,
+modes 5.4, constraint modes 3.1), 16-20 s on a busier machine, 19-21 / 14-17 with PARDISO, and
+29 / 27 (SuperLU) or 68-125 s (PARDISO) with ARPACK; the 6 mm mesh (32,454 DOFs) with 150 of
+its contact nodes: 29.6 / 25.2 with SuperLU, 50-58 s with PARDISO.
 """
 
 from __future__ import annotations
@@ -94,8 +99,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 import scipy.sparse as sps
-import scipy.sparse.csgraph as csgraph
 import scipy.sparse.linalg as spla
+from scipy.sparse import csgraph
 
 from ..checks import positive
 from ..errors import ParameterError, nearest
@@ -104,15 +109,15 @@ from .linsolve import factorize, pardiso_available
 from .model import Damping, Spring, StationaryModel
 
 __all__ = [
-    "ReductionResult",
-    "craig_bampton",
-    "boundary_dofs",
-    "low_rank_factor",
-    "generalised_coordinates",
-    "GeneralisedCoordinates",
-    "damping_matrix",
-    "complex_stiffness_factor",
     "BOUNDARY_SPRINGS",
+    "GeneralisedCoordinates",
+    "ReductionResult",
+    "boundary_dofs",
+    "complex_stiffness_factor",
+    "craig_bampton",
+    "damping_matrix",
+    "generalised_coordinates",
+    "low_rank_factor",
 ]
 
 #: Interiors up to this size are solved with a dense generalised eigen solve (no inverse).
@@ -494,7 +499,10 @@ def generalised_coordinates(G, physical, rank_rtol: float = 1e-8, cond_limit: fl
             pl = np.flatnonzero(phys[rows])
             if pl.size:
                 H_r.append(np.repeat(rows[pl], m)), H_c.append(np.tile(cols, pl.size)), H_v.append(D[pl].ravel())
-    cat = lambda parts, dt=float: np.concatenate(parts).astype(dt) if parts else np.zeros(0, dtype=dt)  # noqa: E731
+
+    def cat(parts, dt=float):
+        return np.concatenate(parts).astype(dt) if parts else np.zeros(0, dtype=dt)
+
     pivots, g_cols = cat(piv_l, int), cat(gcol_l, int)
     ordg = np.argsort(g_cols)
     g_cols_sorted = g_cols[ordg]
@@ -571,7 +579,7 @@ def _m_orthonormal(W: np.ndarray, Mii, Q: np.ndarray):
     return W, MW
 
 
-def _block_krylov_modes(Kii, Mii, fact, lam_cut, n_modes, block: int = 16, tol: float = 1e-9):
+def _block_krylov_modes(Kii, Mii, fact, lam_cut, n_modes, block: int = 16, tol: float = 1e-6):
     """Block shift-invert Krylov with full M-reorthogonalisation and Rayleigh-Ritz.
 
     The Krylov space of ``K_ii^{-1} M_ii`` is grown *block* vectors at a time, so every
@@ -583,7 +591,9 @@ def _block_krylov_modes(Kii, Mii, fact, lam_cut, n_modes, block: int = 16, tol: 
     *n_modes*) have relative residuals ``|K x - theta M x| / |theta M x| <= tol``. Shift-invert at
     0 converges the lowest eigenvalues first, so a converged Ritz value above the cut-off means
     none below it is missing; the highest wanted pair is checked first and the others only once
-    it has converged.
+    it has converged. A residual of 1e-6 puts the eigenvalue within ~1e-12 (it is quadratic in
+    the residual) and costs 15 % fewer solves than 1e-9 (default reference brake: 336 against
+    384 right-hand sides for its 94 modes below 25 kHz).
     """
     ni = Kii.shape[0]
     s = min(block, ni)
@@ -624,9 +634,12 @@ def _block_krylov_modes(Kii, Mii, fact, lam_cut, n_modes, block: int = 16, tol: 
         full = k >= cap
         if want <= theta.size or full:
             want, n_keep = min(want, theta.size), min(n_keep, theta.size)
-            if full or residuals(Y[:, want - 1 : want], theta[want - 1 : want])[0] <= tol:
-                if full or np.all(residuals(Y[:, :want], theta[:want]) <= tol):
-                    return theta[:n_keep], Q[:, :k] @ Y[:, :n_keep]
+            converged = full or (
+                residuals(Y[:, want - 1 : want], theta[want - 1 : want])[0] <= tol  # the highest first: cheap
+                and np.all(residuals(Y[:, :want], theta[:want]) <= tol)
+            )
+            if converged:
+                return theta[:n_keep], Q[:, :k] @ Y[:, :n_keep]
         X, MX = W, MW
         if X.shape[1] < s:  # the block lost rank: top it up with fresh random directions
             extra = rng.standard_normal((ni, s - X.shape[1]))
@@ -664,7 +677,7 @@ def _symmetric_splu(A):
     (factor 1.9-2.6 s, 7-9 ms per right-hand side).
     """
     try:
-        return spla.splu(sps.csc_matrix(A), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options=dict(SymmetricMode=True))
+        return spla.splu(sps.csc_matrix(A), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
     except RuntimeError as exc:  # "Factor is exactly singular"
         raise ParameterError(f"sparse LU failed: {exc}; the matrix is singular") from None
 
@@ -873,12 +886,11 @@ def craig_bampton(
 
     lam_cut = (2 * math.pi * cut) ** 2 if cut is not None else None
     lam, phi = _fixed_interface_modes(Kii, Mii, fact, lam_cut, n_modes, eigensolver)
-    if lam.size:
-        if not lam.min() > 1e-10 * lam.max():  # f below 1e-5 of the highest kept mode: a rigid-body mode, or worse
-            raise ParameterError(
-                f"craig_bampton: K_ii is singular or not positive definite (fixed-interface eigenvalue {lam.min():.3g} (rad/s)^2): "
-                "is a part of the model held by no boundary DOF?"
-            )
+    if lam.size and not lam.min() > 1e-10 * lam.max():  # f below 1e-5 of the highest kept mode: a rigid-body mode, or worse
+        raise ParameterError(
+            f"craig_bampton: K_ii is singular or not positive definite (fixed-interface eigenvalue {lam.min():.3g} (rad/s)^2): "
+            "is a part of the model held by no boundary DOF?"
+        )
     # Rayleigh-Ritz in the span: exactly M-orthonormal, K-diagonal modes
     if lam.size:
         Mq = phi.T @ (Mii @ phi)
@@ -1020,8 +1032,8 @@ def craig_bampton(
         mode_frequencies_hz=np.sqrt(lam) / (2 * math.pi),
         cutoff_hz=cut,
         solver=fact.method,
-        seconds=dict(springs=t_springs - t_start, coordinates=t_coord - t_springs, factorize=t1 - t0, modes=t2 - t1,
-                     constraint_modes=t3 - t2, total=t4 - t_start),
+        seconds={"springs": t_springs - t_start, "coordinates": t_coord - t_springs, "factorize": t1 - t0, "modes": t2 - t1,
+                     "constraint_modes": t3 - t2, "total": t4 - t_start},
         boundary_springs=boundary_springs,
         exact_springs=tuple(s.name for s in model.springs if treatment[s.name] != "projected"),
         projected_springs=tuple(s.name for s in projected),
