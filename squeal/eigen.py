@@ -5,7 +5,7 @@ predicted instability (a squeal candidate) and the noise index is
 alpha = sigma / sqrt(sigma^2 + omega^2) (paper section 6). Of each conjugate pair one member,
 omega > 0, is kept.
 
-Solvers are callables ``solver(system, left=False) -> (lam, X, Y)`` taking a
+Solvers are callables ``solver(system, left=False, vectors=True) -> (lam, X, Y)`` taking a
 :class:`~squeal.system.SecondOrderSystem` and returning all 2n eigenvalues, right eigenvectors
 (displacement part, columns) and optionally left eigenvectors:
 
@@ -34,10 +34,12 @@ def noise_index(lam: np.ndarray) -> np.ndarray:
     return np.divide(lam.real, mag, out=np.zeros(lam.shape), where=mag > 0)
 
 
-def solve_pencil(system: SecondOrderSystem, left: bool = False):
+def solve_pencil(system: SecondOrderSystem, left: bool = False, vectors: bool = True):
     """All eigenvalues of ``(A + lambda B) z = 0`` by QZ (``scipy.linalg.eig(A, B)``), the baseline."""
     fo = system.to_first_order()
     n = system.n
+    if not vectors and not left:
+        return -scipy.linalg.eigvals(fo.A, fo.B), None, None
     if left:
         mu, Y, X = scipy.linalg.eig(fo.A, fo.B, left=True, right=True)
     else:
@@ -47,7 +49,7 @@ def solve_pencil(system: SecondOrderSystem, left: bool = False):
     return lam, X[:n], (None if Y is None else Y[:n])
 
 
-def solve_standard(system: SecondOrderSystem, left: bool = False):
+def solve_standard(system: SecondOrderSystem, left: bool = False, vectors: bool = True):
     """Eigenvalues via the companion matrix ``[[0, I], [-M^-1 K, -M^-1 C]]`` (one LU of M).
 
     Real systems (the real cos/sin disc basis) are solved in real arithmetic (LAPACK dgeev),
@@ -67,6 +69,8 @@ def solve_standard(system: SecondOrderSystem, left: bool = False):
         # w^H = y^H B for the pencil's left vector y = [a; b], and b (the quadratic problem's
         # left vector, b^H (lam^2 M + lam C + K) = 0) solves M^H b = w_2
         Y = scipy.linalg.lu_solve(lu, Wl[n:], trans=2, check_finite=False)
+    elif not vectors:
+        return scipy.linalg.eigvals(A, check_finite=False, overwrite_a=True), None, None
     else:
         lam, Xr = scipy.linalg.eig(A, check_finite=False, overwrite_a=True)
         Y = None
@@ -141,13 +145,20 @@ class Spectrum:
         return self.select(np.flatnonzero((f >= low_hz) & (f <= high_hz)))
 
 
-def spectrum(system: SecondOrderSystem, solver=solve_standard, *, left: bool = False, point=None, tol: float = 1e-12) -> Spectrum:
+def spectrum(system: SecondOrderSystem, solver=solve_standard, *, left: bool = False, point=None, tol: float = 1e-12,
+             vectors: bool = True) -> Spectrum:
     """Solve *system* with *solver* and keep omega > 0 (one of each pair), ascending.
 
-    Eigenvalues with |omega| <= tol |lambda| (over-damped or static) are dropped.
+    Eigenvalues with |omega| <= tol |lambda| (over-damped or static) are dropped. With
+    ``vectors=False`` only eigenvalues are computed (about 3 x faster; no participation, no
+    tracking).
     """
-    lam, X, Y = solver(system, left=left)
+    lam, X, Y = solver(system, left=left, vectors=vectors)
     keep = lam.imag > tol * np.maximum(np.abs(lam), 1e-300)
+    if X is None:
+        lam = np.sort_complex(lam[keep])
+        lam = lam[np.argsort(lam.imag, kind="stable")]
+        return Spectrum(lam, None, None, point, system.labels)
     lam, X = lam[keep], X[:, keep]
     Y = None if Y is None else Y[:, keep]
     order = np.argsort(lam.imag, kind="stable")

@@ -30,9 +30,11 @@ class ProjectedSystem:
     basis_omega: np.ndarray
     labels: tuple = ()
 
-    def solve(self, point: OperatingPoint, solver=solve_standard, left: bool = False) -> Spectrum:
-        """Spectrum at *point*, eigenvectors expanded back to the full coordinates."""
-        s = spectrum(self.system.at(point), solver, left=left, point=point)
+    def solve(self, point: OperatingPoint, solver=solve_standard, left: bool = False, vectors: bool = True) -> Spectrum:
+        """Spectrum at *point*, eigenvectors expanded back to the full coordinates (unless not *vectors*)."""
+        s = spectrum(self.system.at(point), solver, left=left, point=point, vectors=vectors)
+        if s.vectors is None:
+            return Spectrum(s.eigenvalues, None, None, point, self.labels)
         X = self.basis @ s.vectors
         X = X / np.linalg.norm(X, axis=0)
         Y = None

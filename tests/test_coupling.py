@@ -188,3 +188,14 @@ def test_energy_shares_partition_and_virial(toy):
         assert abs(tk / ts - 1) < 1e-8
         disc_dominated += p.dominant == "disc"
     assert 0 < disc_dominated < len(s)
+
+
+def test_eigenvalues_only_path_equals_full(toy):
+    st, disc = toy
+    brake = couple(st, disc, damping=1e-5 * st.stiffness_matrix().toarray())
+    sys = brake.system.at(brake.system.point(0.7, 6.2))
+    a = spectrum(sys)
+    b = spectrum(sys, vectors=False)
+    assert b.vectors is None and len(a) == len(b)
+    # same LAPACK Hessenberg-QR iteration with and without the vectors: rounding-level agreement
+    np.testing.assert_allclose(b.eigenvalues, a.eigenvalues, rtol=1e-10)
