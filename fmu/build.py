@@ -34,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
+from squeal.checks import finite as _finite
 from squeal.errors import ParameterError, SquealError
 from squeal.fmu_export import DampingTerms, freeze
 from squeal.parametric import ParametricSystem
@@ -71,15 +72,6 @@ def _unit(name: str) -> str:
         raise ParameterError(f"unit '{name}' is not one of {sorted(UNITS)} (or {sorted(_UNIT_ALIASES)})")
     return u
 
-
-def _finite(name: str, value) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a number but found {value!r}") from None
-    if not math.isfinite(v):
-        raise ParameterError(f"{name} must be finite but found {v}")
-    return v
 
 
 def _var(name, role, causality, variability, description, *, start=None, unit=None, display=None,
