@@ -156,7 +156,7 @@ def spectrum(system: SecondOrderSystem, solver=solve_standard, *, left: bool = F
     lam, X, Y = solver(system, left=left, vectors=vectors)
     keep = lam.imag > tol * np.maximum(np.abs(lam), 1e-300)
     if X is None:
-        lam = np.sort_complex(lam[keep])
+        lam = lam[keep]
         lam = lam[np.argsort(lam.imag, kind="stable")]
         return Spectrum(lam, None, None, point, system.labels)
     lam, X = lam[keep], X[:, keep]

@@ -700,53 +700,13 @@ def _patch_columns(patch: InterfacePatch, directions, fields, n_full: int, tol: 
 
 
 def low_rank_factor(matrix, tol: float = 1e-10, max_block: int = 8000):
-    """A low-rank factor of a symmetric positive semi-definite (spring) matrix: ``(G, w)`` with
-    ``matrix ~= G diag(w) G^T``, G sparse (n x r) with orthonormal columns, w > 0 (r,).
-
-    The matrix is restricted to its rows and columns with a nonzero entry and split into the
-    connected blocks of its sparsity graph (one per patch, or per group of sub-patches sharing
-    nodes, for the averaged springs); each block is decomposed densely (``numpy.linalg.eigh``) and
-    the eigenvalues above ``tol`` times the largest are kept, so the dropped part has a norm below
-    ``tol * max(w)``. For the interface springs of the reference brake the rank r is a few to a
-    dozen (module docstring), so a Craig-Bampton reduction can take the r coordinates ``G^T x``
-    as boundary coordinates instead of all patch DOFs. Refuses blocks larger than *max_block*
-    and matrices with a clearly negative eigenvalue.
+    """``(G, w)`` with ``matrix ~= G diag(w) G^T`` for a positive semi-definite spring matrix: G sparse
+    (n x r) with orthonormal columns, w > 0. The factor of :mod:`squeal.stationary.reduction`
+    (dense ``eigh`` per connected block of the nonzero rows), with blocks up to *max_block* rows.
     """
-    from scipy.sparse import csgraph
+    from .reduction import low_rank_factor as factor
 
-    A = sps.csr_matrix(matrix, dtype=float)
-    n = A.shape[0]
-    if A.shape != (n, n):
-        raise ParameterError(f"low_rank_factor: expected a square matrix but found {A.shape}")
-    A.eliminate_zeros()
-    coo = A.tocoo()
-    rows = np.unique(np.concatenate([coo.row, coo.col]))
-    if rows.size == 0:
-        return sps.csc_matrix((n, 0)), np.zeros(0)
-    S = A[rows][:, rows]
-    S = (0.5 * (S + S.T)).tocsr()
-    ncomp, labels = csgraph.connected_components(S, directed=False)
-    blocks = []
-    for c in range(ncomp):
-        loc = np.flatnonzero(labels == c)
-        if loc.size > max_block:
-            raise ParameterError(f"low_rank_factor: a block of {loc.size} nonzero rows exceeds max_block={max_block} "
-                                 "(a dense eigen decomposition of that size is too expensive)")
-        lam, V = np.linalg.eigh(S[loc][:, loc].toarray())
-        blocks.append((loc, lam, V))
-    top = max(float(lam.max()) for _, lam, _ in blocks)
-    low = min(float(lam.min()) for _, lam, _ in blocks)
-    if not top > 0 or low < -1e-8 * top:
-        raise ParameterError(f"low_rank_factor: the matrix is not positive semi-definite (eigenvalues {low:.3g} .. {top:.3g})")
-    r_idx, c_idx, vals, w = [], [], [], []
-    for loc, lam, V in blocks:
-        for k in np.flatnonzero(lam > tol * top)[::-1]:
-            r_idx.append(rows[loc])
-            c_idx.append(np.full(loc.size, len(w)))
-            vals.append(V[:, k])
-            w.append(lam[k])
-    G = sps.csc_matrix((np.concatenate(vals), (np.concatenate(r_idx), np.concatenate(c_idx))), shape=(n, len(w)))
-    return G, np.array(w)
+    return factor(matrix, tol=tol, max_support=max_block)
 
 
 def spring_factor(spring: Spring, tol: float = 1e-10):

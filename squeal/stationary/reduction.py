@@ -342,8 +342,8 @@ def low_rank_factor(matrix, tol: float = 1e-10, max_support: int = 2000, max_ran
         else:
             if max_rank is None:
                 raise ParameterError(
-                    f"low_rank_factor: a connected block of {loc.size} rows exceeds max_support={max_support}; "
-                    "give max_rank (randomised factor) or raise max_support"
+                    f"low_rank_factor: a connected block of {loc.size} rows exceeds the largest dense block "
+                    f"(max_support, max_block in brake.low_rank_factor) = {max_support}; give max_rank (randomised factor) or raise it"
                 )
             got = _sketch_eigh(block, int(max_rank), rng)
             if got is None:
@@ -355,7 +355,7 @@ def low_rank_factor(matrix, tol: float = 1e-10, max_support: int = 2000, max_ran
     top = max(float(lam.max()) for lam in lams)
     low = min(float(lam.min()) for lam in lams)
     if not top > 0:
-        raise ParameterError("low_rank_factor: the matrix has no positive eigenvalue")
+        raise ParameterError("low_rank_factor: the matrix has no positive eigenvalue (not a positive semi-definite spring)")
     if low < -1e-8 * top:
         raise ParameterError(f"low_rank_factor: the matrix is not positive semi-definite (eigenvalues {low:.3g} .. {top:.3g})")
     r_idx, c_idx, vals, w = [], [], [], []
