@@ -10,6 +10,7 @@ Solvers are callables ``solver(system, left=False, vectors=True) -> (lam, X, Y)`
 (displacement part, columns) and optionally left eigenvectors:
 
 * :func:`solve_pencil`: the naive ``scipy.linalg.eig(A, B)`` of the Appendix A pencil (QZ);
+* :func:`solve_pencil_scaled`: the same QZ after an exact equilibration (a reference for accuracy);
 * :func:`solve_standard`: ``M^-1`` applied by one LU factorisation, then the standard
   eigenproblem of the companion matrix (real arithmetic when the system is real) - the default.
 """
@@ -23,9 +24,9 @@ import numpy as np
 import scipy.linalg
 
 from .parametric import OperatingPoint
-from .system import SecondOrderSystem
+from .system import SecondOrderSystem, _dense
 
-__all__ = ["Spectrum", "solve_pencil", "solve_standard", "spectrum", "noise_index"]
+__all__ = ["Spectrum", "solve_pencil", "solve_pencil_scaled", "solve_standard", "spectrum", "noise_index"]
 
 
 def noise_index(lam: np.ndarray) -> np.ndarray:
@@ -37,19 +38,51 @@ def noise_index(lam: np.ndarray) -> np.ndarray:
 
 def solve_pencil(system: SecondOrderSystem, left: bool = False, vectors: bool = True):
     """All eigenvalues of ``(A + lambda B) z = 0`` by QZ (``scipy.linalg.eig(A, B)``), the baseline."""
-    fo = system.to_first_order()
+    return _qz(system, system, 1.0, None, left, vectors)
+
+
+def solve_pencil_scaled(system: SecondOrderSystem, left: bool = False, vectors: bool = True):
+    """QZ on the Appendix A pencil after an exact equilibration, a reference for accuracy.
+
+    Two changes of units leave the eigenvalues unchanged and make QZ's norm-wise backward error
+    small for every eigenvalue, not only the largest: each coordinate scaled so that K has a
+    unit diagonal (``x = D y``, ``D_ii = |K_ii|^-1/2``), and time scaled by
+    ``gamma = sqrt(||K_s|| / ||M_s||)`` (Fan, Lin & Van Dooren 2004, the scaling under which the
+    companion linearisation is backward stable for the quadratic problem; Higham, Mackey &
+    Tisseur 2008). ``lambda = gamma mu`` and ``x = D y`` map the results back. LAPACK zggev
+    itself only permutes, so the raw pencil of a brake (K_ii from 1e6 to 1e10 N/m, M_ii from
+    1e-5 to 2 kg) loses up to eps * cond ~ 1e-5 on its most non-normal eigenvalues.
+    """
+    M, C, K = (_dense(a) for a in (system.M, system.C, system.K))
+    kd, md = np.abs(np.diag(K)), np.abs(np.diag(M))
+    # a coordinate without stiffness (a free DOF) is scaled by its mass at the mean frequency
+    ratio = kd.sum() / md.sum() if md.sum() > 0 else 1.0
+    s = np.where(kd > 0, kd, md * ratio)
+    s = np.where(s > 0, s, 1.0)
+    d = 1.0 / np.sqrt(s)
+    Ms, Cs, Ks = (d[:, None] * X * d[None, :] for X in (M, C, K))
+    nm = np.linalg.norm(Ms, 2)
+    gamma = np.sqrt(np.linalg.norm(Ks, 2) / nm) if nm > 0 else 1.0
+    scaled = SecondOrderSystem(Ms * gamma**2, Cs * gamma, Ks, system.labels)
+    return _qz(system, scaled, gamma, d, left, vectors)
+
+
+def _qz(system, pencil_of, gamma, d, left, vectors):
+    """QZ of the first-order pencil of *pencil_of*; eigenvalues times *gamma*, vectors times *d*."""
+    fo = pencil_of.to_first_order()
     n = system.n
     if not vectors and not left:
-        return -scipy.linalg.eigvals(fo.A, fo.B), None, None
+        return -gamma * scipy.linalg.eigvals(fo.A, fo.B), None, None
     if left:
         mu, Y, X = scipy.linalg.eig(fo.A, fo.B, left=True, right=True)
     else:
         mu, X = scipy.linalg.eig(fo.A, fo.B)
         Y = None
-    lam = -mu
+    lam = -gamma * mu
+    X = X[:n] if d is None else d[:, None] * X[:n]
     if Y is not None:
-        Y = _refined_left(system, lam, Y[n:])
-    return lam, X[:n], Y
+        Y = _refined_left(system, lam, Y[n:] if d is None else d[:, None] * Y[n:])
+    return lam, X, Y
 
 
 def _refined_left(system: SecondOrderSystem, lam: np.ndarray, Y: np.ndarray) -> np.ndarray:

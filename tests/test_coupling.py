@@ -5,7 +5,7 @@ import pytest
 import scipy.linalg
 
 from squeal.coupling import couple
-from squeal.eigen import solve_pencil, solve_standard, spectrum
+from squeal.eigen import solve_pencil, solve_pencil_scaled, solve_standard, spectrum
 from squeal.minimal import two_dof, two_dof_threshold
 
 from toy import toy_disc, toy_stationary
@@ -201,7 +201,32 @@ def test_eigenvalues_only_path_equals_full(toy):
     np.testing.assert_allclose(b.eigenvalues, a.eigenvalues, rtol=1e-10)
 
 
-@pytest.mark.parametrize("solver", [solve_standard, solve_pencil])
+def test_equilibrated_qz_is_invariant_to_units_and_agrees_with_the_companion_solve(toy):
+    """solve_pencil_scaled: QZ after scaling each coordinate by |K_ii|^-1/2 and time by gamma.
+    A change of units per DOF (x = D y, D from 1e-3 to 1e3) does not change the eigenvalues; the
+    raw QZ loses accuracy under it, the equilibrated one must not."""
+    st, disc = toy
+    brake = couple(st, disc, damping=1e-5 * st.stiffness_matrix().toarray(), real=False)
+    sys = brake.system.at(brake.system.point(0.7, 6.2))
+    ref = spectrum(couple(st, disc, damping=1e-5 * st.stiffness_matrix().toarray()).system.at(
+        brake.system.point(0.7, 6.2)), solve_standard)
+    D = 10.0 ** np.random.default_rng(4).uniform(-3, 3, sys.n)
+    units = type(sys)(*(D[:, None] * np.asarray(a) * D[None, :] for a in (sys.M, sys.C, sys.K)), sys.labels)
+    a = spectrum(sys, solve_pencil_scaled)
+    b = spectrum(units, solve_pencil_scaled)
+    assert len(a) == len(b) == len(ref)
+    # both are backward-stable solves of well-conditioned problems: rounding level (measured
+    # 3.7e-15 and 3.5e-15; the raw solve_pencil: 4.4e-10 and, with the units changed, 1.4)
+    np.testing.assert_allclose(a.eigenvalues, ref.eigenvalues, rtol=1e-10)
+    np.testing.assert_allclose(b.eigenvalues, ref.eigenvalues, rtol=1e-10)
+    # the eigenvectors map back to the caller's coordinates: residual of P(lam) x
+    for j, lam in enumerate(b.eigenvalues):
+        P = lam**2 * units.M + lam * units.C + units.K
+        x = b.vectors[:, j]
+        assert np.linalg.norm(P @ x) <= 1e-10 * np.linalg.norm(P) * np.linalg.norm(x)
+
+
+@pytest.mark.parametrize("solver", [solve_standard, solve_pencil, solve_pencil_scaled])
 def test_left_vectors_solve_the_adjoint_and_give_the_eigenvalue_derivative(toy, solver):
     """Left eigenvectors on request: y^H (lam^2 M + lam C + K) = 0, and the first-order
     perturbation dlam/dmu = -y^H K_mu x / y^H (2 lam M + C) x (which needs both vectors)
@@ -221,7 +246,7 @@ def test_left_vectors_solve_the_adjoint_and_give_the_eigenvalue_derivative(toy, 
         # here (against the companion solve), and the residual at a perturbed lam grows with it
         # (measured 4e-12): 1e-9 for the baseline. The unconjugated y^T P is ~1e-4, so the check
         # separates a left vector from a mere transpose.
-        bound = 1e-12 if solver is solve_standard else 1e-9
+        bound = 1e-9 if solver is solve_pencil else 1e-12
         assert np.linalg.norm(y.conj() @ P) <= bound * np.linalg.norm(P), j
     # M, C and K all carry friction terms (rows of L1); each is linear in mu, so the
     # difference quotient is exact up to rounding
