@@ -179,6 +179,22 @@ def test_hub_flexibility_is_recovered(tmp_path, paper_model):
     assert top["effect"] == "hub_flexibility" and top["share"] > 0.9
 
 
+def test_a_weak_effect_is_found_where_the_omnibus_chi_square_sees_only_noise(tmp_path, paper_model):
+    """A stiff hub (k_phi 1.2e8 N/rad: a signal of chi-square ~15 over 17 rows at 0.2 % noise):
+    the base model's weighted chi-square (25.8) lies below its 99 % quantile for 17 rows (33.4),
+    yet the targeted held-out test sees it (drop 14.4 > 9) - the omnibus check reports but does
+    not veto. The fit must still find the truth within three standard errors."""
+    plate = plate_from_config(default_config())
+    k_phi = 1.2e8
+    csv = _disc_csv(tmp_path / "weak.csv", dataclasses.replace(plate, edge=InnerEdge(math.inf, k_phi)),
+                    np.random.default_rng(0))
+    r = diagnose(read_measurements(csv), paper_model)
+    assert r.noise["base_consistent_with_noise"]
+    assert r.diagnosis == "hub_flexibility", [(e.name, e.reason) for e in r.effects]
+    value, se = r.winner.parameters["rotational_stiffness"]
+    assert abs(math.log10(value / k_phi)) <= 3 * r.winner.x_stderr
+
+
 def test_noise_only_data_say_none(tmp_path, paper_model):
     plate = plate_from_config(default_config())
     csv = _disc_csv(tmp_path / "none.csv", plate, np.random.default_rng(5))

@@ -26,10 +26,15 @@ For every candidate effect (one parameter x, transformed: log10 for stiffnesses)
 
 Decision rule: an effect *beats noise* when (a) its held-out weighted sum of squares is lower
 than the base's by more than 9 (a 3-sigma chi-square change for one parameter, on rows the fit
-never saw), (b) its AICc is lower than the base's by more than 2, (c) its full-data fit is not
-the absent value, and (d) where every row states its uncertainty, the base model is not already
-consistent with noise (weighted chi-square above its 99 % quantile for n rows). Effects are
-ranked by the held-out gap after; the winner is the best-ranked effect that beats noise, else
+never saw), (b) its AICc is lower than the base's by more than 2, and (c) its full-data fit is
+not the absent value. (a) uses the stated uncertainties, (b) does not (unknown variance), so an
+understated noise cannot make an effect win on its own. Over the eight candidates, (a) alone
+lets noise through with probability <= 8 x P(chi2_1 > 9) = 2.2 %. The omnibus check "the base
+model's weighted chi-square is below its 99 % quantile for all n rows" is reported
+(``noise["base_consistent_with_noise"]``) but does not veto: it spreads a targeted signal over
+every row, growth rates included, and so missed effects that the targeted test (a) finds on
+held-out rows (virtual-rig gyroscopic cases: held-out chi-square drops 43-65 while the base's
+omnibus chi-square sat below its 99 % quantile). Effects are ranked by the held-out gap after; the winner is the best-ranked effect that beats noise, else
 ``none``. The second effect is fitted the same way on top of the winner (the winner held at its
 full-data fit; on brake rows, a second effect that changes the brake on top of a winner that
 changes it, on a table of half the points, since its spectra are new).
@@ -308,7 +313,7 @@ def _folds(n: int, folds: int, seed: int) -> list[np.ndarray]:
     return [np.sort(order[i::K]) for i in range(K)]
 
 
-def _judge(obs, fitter: _Fitter, base: Evaluation, folds, base_consistent: bool, ctx, cap) -> EffectResult:
+def _judge(obs, fitter: _Fitter, base: Evaluation, folds, ctx, cap) -> EffectResult:
     eff = fitter.eff
     n = len(obs)
     all_rows = np.ones(n, dtype=bool)
@@ -347,8 +352,6 @@ def _judge(obs, fitter: _Fitter, base: Evaluation, folds, base_consistent: bool,
         reasons.append(f"AICc change {crit:.3g} >= -{IC_DROP:g}")
     if at_absent:
         reasons.append("fitted at the absent value")
-    if base_consistent:
-        reasons.append("the base model is consistent with the stated noise")
     both = (base.pairing.paired & full.pairing.paired)
     d = full.e[both] - base.e[both]
     eb = base.e[both]
@@ -419,7 +422,7 @@ def diagnose(measurements, base: GapModel | None = None, effects=None, folds: in
     for eff in cands:
         try:
             fitter = _Fitter(obs, Evaluator(ctx, eff), eff, cap)
-            results.append((_judge(obs, fitter, base_eval, fold_sets, consistent, ctx, cap), fitter))
+            results.append((_judge(obs, fitter, base_eval, fold_sets, ctx, cap), fitter))
         except (ImportError, ParameterError) as exc:
             notes.append(f"{eff.name}: not evaluated ({exc})")
         done += 1
@@ -441,7 +444,7 @@ def diagnose(measurements, base: GapModel | None = None, effects=None, folds: in
                 grid = (max(5, eff.table_points // 2) if ctx.has_brake and eff.on_brake and EFFECTS[w.name].on_brake
                         else None)
                 fitter = _Fitter(obs, Evaluator(ctx, eff, [(EFFECTS[w.name], w.x)], grid=grid), eff, cap)
-                sub.append(_judge(obs, fitter, after_eval, fold_sets, False, ctx, cap))
+                sub.append(_judge(obs, fitter, after_eval, fold_sets, ctx, cap))
             except (ImportError, ParameterError) as exc:
                 notes.append(f"{eff.name} on top of {w.name}: not evaluated ({exc})")
             done += 1
