@@ -168,10 +168,11 @@ def build_model(cfg: dict, *, projected: bool | None = None, progress=None, stat
 
         t = time.perf_counter()
         cut = cfg["reduction"]["cutoff_hz"] or None
-        red = craig_bampton(full, cutoff_hz=cut, band_top_hz=band_hi)
+        red = craig_bampton(full, cutoff_hz=cut, band_top_hz=band_hi, residual_vectors=cfg["reduction"]["residual_vectors"])
         stationary = red.model
         info["reduced_dofs"] = stationary.n
         info["fixed_interface_modes"] = red.n_modes
+        info["residual_vectors"] = red.n_residual
         info["seconds_reduction"] = time.perf_counter() - t
     return _assemble(cfg, stationary, mask, info, projected, say, t0, disc)
 

@@ -196,10 +196,45 @@ def bench_stationary(report):
                     f"constraint modes {sec['constraint_modes']:.1f}); CPU {cpu:.1f} s; peak RSS {rss:,.0f} MiB; load {load:.1f} at start"
                     + (", expansion not kept" if fine else ""))
         report.target(f"{mesh} model built and reduced under {limit_s:g} s", total < limit_s, f"{total:.1f} s")
+        if not fine:
+            _bench_reduction_accuracy(report, model, red)
         if fine:
             report.target("fine model >= 200,000 DOFs under 8 GB", model.n >= 200_000 and rss < 8192,
                           f"{model.n:,} DOFs, peak RSS {rss / 1024:.2f} GiB")
         del model, red
+
+
+def _bench_reduction_accuracy(report, model, red, band_top_hz: float = 10e3):
+    """Reduced frequencies below the band top against the full sparse model (eigsh), and plain CB beside them."""
+    import scipy.sparse.linalg as spla
+
+    from .stationary.reduction import craig_bampton
+
+    t0 = time.perf_counter()
+    k = 20
+    while True:  # enough eigenpairs to pass the band top
+        lam = spla.eigsh(model.stiffness_matrix().tocsc(), k=k, M=model.mass.tocsc(), sigma=0.0, return_eigenvectors=False)
+        full = np.sqrt(np.sort(np.abs(lam))) / (2 * np.pi)
+        if full[-1] > band_top_hz or k >= model.n - 2:
+            break
+        k = min(2 * k, model.n - 2)
+    t_full = time.perf_counter() - t0
+    sel = full < band_top_hz
+
+    def band_error(r):
+        M, K = (np.asarray(a.toarray() if hasattr(a, "toarray") else a) for a in (r.model.mass, r.model.stiffness_matrix()))
+        w = scipy.linalg.eigh(K, M, eigvals_only=True, subset_by_index=[0, int(sel.sum()) - 1])
+        return np.sqrt(np.abs(w)) / (2 * np.pi) / full[sel] - 1
+
+    err = band_error(red)
+    plain = band_error(craig_bampton(model, band_top_hz=band_top_hz, keep_expansion=False, residual_vectors=0))
+    report.line(f"  default: {int(sel.sum())} modes below {band_top_hz:g} Hz (full eigsh {t_full:.1f} s); largest error "
+                f"{100 * err.max():.3f} % with {red.n_residual} residual-inertia vectors ({red.model.n} DOFs), "
+                f"plain Craig-Bampton {100 * plain.max():.3f} % ({red.model.n - red.n_residual} DOFs)")
+    report.record("stationary_default_accuracy", {"max_error": float(err.max()), "plain_max_error": float(plain.max()),
+                                                  "modes": int(sel.sum())})
+    report.target("reduced frequencies within 0.5 % of the full model below the band top (default cut-off)",
+                  bool(err.max() <= 5e-3 and err.min() > -1e-9), f"max {100 * err.max():.3f} %")
 
 
 @register("fmu")

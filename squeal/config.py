@@ -93,6 +93,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
     "reduction": {
         "enabled": Key(bool, True, "Craig-Bampton reduction of the stationary model"),
         "cutoff_hz": _f(0.0, "fixed-interface modes kept up to this frequency (Hz); 0: 2.5 x band top", 0.0, None),
+        "residual_vectors": Key(int, 32, "residual-inertia Ritz vectors added to the fixed-interface modes; 0: plain Craig-Bampton",
+                                low=0, high=1000),
     },
     "contact": {
         "static": Key(bool, True, "static contact analysis first; nodes that lift off drop out of the coupling"),

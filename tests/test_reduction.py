@@ -229,7 +229,7 @@ def full_hz(bar):
 
 @pytest.fixture(scope="module")
 def reduced(bar):
-    # 3.5 x the band top: see test_reduced_frequencies_within_half_a_percent_below_10_khz
+    # 35 kHz, 3.5 x the band top (the spring and label tests use it; the default is 2.5 x)
     return craig_bampton(bar, cutoff_hz=3.5 * BAND_TOP)
 
 
@@ -260,37 +260,42 @@ def blocks_hz(blocks):
 
 @pytest.fixture(scope="module")
 def blocks_reduced(blocks):
-    # 3.5 x the band top: see test_two_blocks_frequencies_within_half_a_percent_below_10_khz
+    # 35 kHz, 3.5 x the band top (see test_two_blocks_frequencies_within_half_a_percent_below_10_khz)
     return craig_bampton(blocks, cutoff_hz=3.5 * BAND_TOP)
 
 
 # ------------------------------------------------------------------------------ reduction
-def test_reduced_frequencies_within_half_a_percent_below_10_khz(reduced, full_hz):
-    """Below 10 kHz the reduced model's frequencies are within 0.5 % of the full sparse model.
-
-    The cut-off is 35 kHz (3.5 x the band top), not the default 2.5 x: with 25 kHz this bar's
-    7.3 kHz mode is 0.61 % high, because the pair of wing modes at 26-28 kHz of the clamped-
-    interface structure is then left out; with 35 kHz the largest error is 0.21 %. Craig-Bampton
-    is a Ritz method, so the reduced frequencies are upper bounds.
-    """
+def _band_errors(res, full_hz):
     sel = full_hz < BAND_TOP
     assert sel.sum() >= 8
-    fr = eig_hz(reduced.model)[: sel.sum()]
-    err = (fr - full_hz[sel]) / full_hz[sel]
+    fr = eig_hz(res.model)[: sel.sum()]
+    return (fr - full_hz[sel]) / full_hz[sel]
+
+
+def test_reduced_frequencies_within_half_a_percent_below_10_khz(bar, full_hz):
+    """At the default cut-off (2.5 x the 10 kHz band top) and the default 32 residual-inertia
+    vectors the reduced frequencies below 10 kHz are within 0.5 % of the full sparse model
+    (measured 0.010 %). Plain Craig-Bampton at the same cut-off is 0.61 % high on this bar's
+    7.3 kHz mode (the pair of wing modes at 26-28 kHz of the clamped-interface structure is
+    left out), so the vectors are what meets the target. Craig-Bampton with or without them is a
+    Ritz method, so the reduced frequencies are upper bounds."""
+    res = craig_bampton(bar)
+    assert res.cutoff_hz == pytest.approx(25e3) and res.n_residual == 32
+    assert res.mode_frequencies_hz.max() <= 25e3 < res.residual_frequencies_hz.min()
+    err = _band_errors(res, full_hz)
     assert np.all(err > -1e-9), "a reduced frequency lies below the full one"
     assert err.max() < 0.005, f"max error {100 * err.max():.3f} %"
+    plain = _band_errors(craig_bampton(bar, residual_vectors=0), full_hz)
+    assert np.all(plain > -1e-9) and plain.max() > 10 * err.max()  # 0.61 % against 0.010 %
+
+
+def test_higher_cutoff_is_more_accurate(reduced, full_hz):
+    """35 kHz (3.5 x) with the residual vectors: 0.010 % too (plain: 0.21 %)."""
+    err = _band_errors(reduced, full_hz)
+    assert np.all(err > -1e-9) and err.max() < 0.005, f"max error {100 * err.max():.3f} %"
     assert reduced.cutoff_hz == 35e3
     assert np.all(reduced.mode_frequencies_hz <= 35e3) and reduced.n_modes > 0
-
-
-def test_default_cutoff_is_two_and_a_half_times_the_band_top(bar, full_hz):
-    res = craig_bampton(bar)
-    assert res.cutoff_hz == pytest.approx(25e3)
-    assert res.mode_frequencies_hz.max() <= 25e3
-    sel = full_hz < BAND_TOP
-    err = (eig_hz(res.model)[: sel.sum()] - full_hz[sel]) / full_hz[sel]
-    assert err.max() < 0.01  # 0.61 % for this bar (see above)
-    assert res.seconds["total"] > 0 and res.solver in ("pardiso", "splu")
+    assert reduced.seconds["total"] > 0 and reduced.solver in ("pardiso", "splu")
 
 
 def test_changing_a_spring_in_the_reduced_model_equals_reducing_the_rebuilt_model(bar, reduced):
@@ -329,16 +334,18 @@ def test_generalised_boundary_of_diagonal_springs_is_the_spring_dofs(bar, reduce
     assert res.n_boundary == 3 * len(bar.contacts) + 21 and res.generalised_springs == ("mount",) * 12 + ("piston",) * 9
     parts = np.concatenate([res.boundary, res.pivots, res.interior])
     assert np.array_equal(np.sort(parts), np.arange(bar.n))
-    # same subspace as the physical boundary: the same reduced frequencies
-    phys = craig_bampton(bar, cutoff_hz=35e3, boundary_springs="physical")
-    assert np.allclose(eig_hz(res.model), eig_hz(phys.model), rtol=1e-9)
+    # same subspace as the physical boundary: the same reduced frequencies (plain Craig-Bampton:
+    # the random residual-inertia directions are drawn per boundary coordinate, whose order differs)
+    gen = craig_bampton(bar, cutoff_hz=35e3, residual_vectors=0)
+    phys = craig_bampton(bar, cutoff_hz=35e3, boundary_springs="physical", residual_vectors=0)
+    assert np.allclose(eig_hz(gen.model), eig_hz(phys.model), rtol=1e-9)
 
 
 @pytest.mark.parametrize("which", ["reduced", "reduced_physical"])
 def test_reduced_model_labels_and_expansion(bar, which, request):
     res = request.getfixturevalue(which)
-    r, nb, ng, nq = res.model, res.boundary.size, res.n_generalised, res.n_modes
-    assert r.n == nb + ng + nq == res.n_boundary + nq
+    r, nb, ng, nq = res.model, res.boundary.size, res.n_generalised, res.n_modes + res.n_residual
+    assert r.n == nb + ng + nq == res.n_boundary + nq and res.n_residual == 32
     assert np.array_equal(r.dof_node[:nb], bar.dof_node[res.boundary])
     assert r.dof_direction[:nb] == tuple(bar.dof_direction[k] for k in res.boundary)
     assert r.dof_component[:nb] == tuple(bar.dof_component[k] for k in res.boundary)
@@ -510,19 +517,21 @@ def test_two_blocks_changing_an_exact_spring_equals_reducing_the_rebuilt_model(b
 
 
 def test_two_blocks_frequencies_within_half_a_percent_below_10_khz(blocks, blocks_hz, blocks_reduced):
-    """(c) below 10 kHz within 0.5 % of the full model, cut-off 35 kHz.
+    """(c) below 10 kHz within 0.5 % of the full model, at the default cut-off and at 35 kHz.
 
     The generalised boundary holds the calliper plate only through averaged coordinates, so its
     fixed-interface modes start low (7.9 kHz) and more of the dynamics lives in them than with
-    a physical boundary of every patch DOF: with the default 25 kHz (8 modes) the 7.8 kHz mode
-    is 3.3 % high; 35 kHz (18 modes) gives 0.35 %, 60 kHz (60 modes) 0.035 %.
+    a physical boundary of every patch DOF: plain Craig-Bampton at the default 25 kHz (8 modes)
+    leaves the 7.8 kHz mode 3.3 % high (35 kHz, 18 modes: 0.35 %; 60 kHz: 0.035 %). The 32
+    residual-inertia vectors bring 25 kHz to 0.13 % and 35 kHz to 0.040 % (measured).
     """
     sel = blocks_hz < BAND_TOP
     assert sel.sum() >= 12
-    fr = eig_hz(blocks_reduced.model)[: sel.sum()]
-    err = (fr - blocks_hz[sel]) / blocks_hz[sel]
-    assert np.all(err > -1e-9), "a reduced frequency lies below the full one"
-    assert err.max() < 0.005, f"max error {100 * err.max():.3f} %"
+    for res in (craig_bampton(blocks), blocks_reduced):
+        fr = eig_hz(res.model)[: sel.sum()]
+        err = (fr - blocks_hz[sel]) / blocks_hz[sel]
+        assert np.all(err > -1e-9), "a reduced frequency lies below the full one"
+        assert err.max() < 0.005, f"max error {100 * err.max():.3f} % at cut-off {res.cutoff_hz:g} Hz"
 
 
 def test_two_blocks_projected_spring_is_a_galerkin_projection(blocks):

@@ -95,9 +95,13 @@ Cut-off: fixed-interface modes up to ``cutoff_hz`` (default 2.5 x ``band_top_hz`
 first Ritz value above the cut-off has converged; ARPACK grows its request until the highest
 mode found passes the cut-off (the 3-D Weyl law N ~ f^3 predicts the next request). Whether 2.5 x
 is enough depends on the structure, and a generalised boundary (fewer constraints than a
-physical one) needs more modes: largest error below 10 kHz, 25 / 35 kHz cut-off, test bar of
-``tests/test_reduction.py`` 0.61 / 0.21 %, two-block test model 3.3 / 0.35 % (60 kHz: 0.035 %),
-default reference brake 0.63 / 0.20 %.
+physical one) needs more modes: plain Craig-Bampton's largest error below 10 kHz, 25 / 35 kHz
+cut-off, test bar of ``tests/test_reduction.py`` 0.61 / 0.21 %, two-block test model 3.3 /
+0.35 % (60 kHz: 0.035 %), default reference brake 0.63 / 0.20 %. Hence the default adds
+:data:`RESIDUAL_VECTORS` residual-inertia Ritz vectors (:func:`_residual_inertia_vectors`: the
+interior's static answer to the constraint modes' inertia, the leading term of the truncation
+error; 2 x 32 solves): at 25 kHz the bar is then 0.010 % off, the two blocks 0.13 %, the default
+reference brake 0.34 % (``squeal bench stationary`` measures it).
 
 Measured (2 shared cores, load 3-5 from other jobs, OPENBLAS_NUM_THREADS=1, wall / CPU s, default
 25 kHz cut-off, block eigen solver): default reference brake (22,596 DOFs, 132 contact nodes:
@@ -173,6 +177,9 @@ class ReductionResult:
         Full-model indices of the interior DOFs (rows of Psi and Phi).
     mode_frequencies_hz : ndarray
         Natural frequencies of the kept fixed-interface modes (Hz), ascending.
+    residual_frequencies_hz : ndarray
+        Ritz frequencies of the residual-inertia vectors (Hz), ascending, all above the kept
+        modes; the modal coordinates are the fixed-interface modes, then these.
     cutoff_hz : float or None
         The cut-off used (None when ``n_modes`` was given).
     solver : str
@@ -217,10 +224,17 @@ class ReductionResult:
     pivots: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     generalised_springs: tuple = ()
     coordinate_change: object | None = None
+    residual_frequencies_hz: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def n_modes(self) -> int:
+        """Number of fixed-interface modes kept."""
         return int(self.mode_frequencies_hz.size)
+
+    @property
+    def n_residual(self) -> int:
+        """Number of residual-inertia Ritz vectors (modal coordinates after the fixed-interface modes)."""
+        return int(self.residual_frequencies_hz.size)
 
     @property
     def n_generalised(self) -> int:
@@ -799,6 +813,33 @@ def _constraint_modes(fact, Kib, Mii, Mib, Kbb, Mbb, phi, block_columns: int | N
     return psi, Kbb_red, Mbb_red, Mbq
 
 
+#: Residual-inertia vectors of :func:`craig_bampton` by default (see :func:`_residual_inertia_vectors`).
+RESIDUAL_VECTORS = 32
+
+
+def _residual_inertia_vectors(fact, Kib, Mii, Mib, phi, p: int, seed: int = 20261214) -> np.ndarray:
+    """*p* vectors of the interior's static response to the inertia of the constraint modes.
+
+    A boundary motion ``x_b`` drives the interior through ``Psi x_b`` and, at frequency omega,
+    loads it with the inertia ``omega^2 (M_ii Psi + M_ib) x_b``; the fixed-interface modes above
+    the cut-off answer it statically, ``K_ii^{-1} (M_ii Psi + M_ib) x_b``, and that is what plain
+    Craig-Bampton leaves out (the leading term of its truncation error). The range of that map is
+    sampled with a Gaussian block ``R`` (n_b x p, fixed seed: a randomised range finder), with
+    ``Psi R = -K_ii^{-1} K_ib R``: 2p solves with the factor, no Psi needed. The vectors are
+    M-orthonormalised against the modes *phi* and join them in the caller's Rayleigh-Ritz, so
+    the reduction stays a Ritz method (reduced frequencies are upper bounds) with the interior
+    block diagonal. Largest error below 10 kHz at the default 25 kHz cut-off: default reference
+    brake 0.63 % plain, 0.48 % with 16, 0.34 % with 32; test bar 0.61 / 0.067 / 0.010 %; two-block
+    model 3.3 / 0.91 / 0.13 % (``tests/test_reduction.py``).
+    """
+    rng = np.random.default_rng(seed)
+    R = rng.standard_normal((Kib.shape[1], p))
+    psi_r = -fact.solve(np.asarray(Kib @ R))
+    Y = fact.solve(np.asarray(Mii @ psi_r + Mib @ R))
+    Y, _ = _m_orthonormal(np.asarray(Y), Mii, phi)
+    return Y
+
+
 def craig_bampton(
     model: StationaryModel,
     boundary=None,
@@ -816,6 +857,7 @@ def craig_bampton(
     max_support: int = 2000,
     physical_springs=(),
     block_columns: int | None = None,
+    residual_vectors: int | None = None,
 ) -> ReductionResult:
     """Craig-Bampton reduction of *model* (see the module docstring).
 
@@ -865,12 +907,21 @@ def craig_bampton(
         Constraint modes per block of right-hand sides (:func:`_constraint_modes`). Default: as
         many as fit :data:`CONSTRAINT_BLOCK_BYTES` per dense block (all of them for the default
         reference brake, 77 for the fine one). The result does not depend on it beyond rounding.
+    residual_vectors : int, optional
+        Residual-inertia vectors added to the fixed-interface modes (see
+        :func:`_residual_inertia_vectors`); 0: plain Craig-Bampton. Default
+        :data:`RESIDUAL_VECTORS` with a cut-off, 0 when *n_modes* is given (then the modal
+        coordinates are exactly those modes).
 
     Returns
     -------
     ReductionResult
     """
     t_start = time.perf_counter()
+    if residual_vectors is None:
+        residual_vectors = 0 if n_modes is not None else RESIDUAL_VECTORS
+    if isinstance(residual_vectors, bool) or int(residual_vectors) != residual_vectors or residual_vectors < 0:
+        raise ParameterError(f"residual_vectors must be an integer >= 0 but found {residual_vectors!r}")
     if block_columns is not None and (isinstance(block_columns, bool) or int(block_columns) != block_columns or block_columns < 1):
         raise ParameterError(f"block_columns must be an integer >= 1 but found {block_columns!r}")
     if eigensolver not in EIGENSOLVERS:
@@ -974,8 +1025,12 @@ def craig_bampton(
             f"craig_bampton: K_ii is singular or not positive definite (fixed-interface eigenvalue {lam.min():.3g} (rad/s)^2): "
             "is a part of the model held by no boundary DOF?"
         )
-    # Rayleigh-Ritz in the span: exactly M-orthonormal, K-diagonal modes
-    if lam.size:
+    n_fixed = lam.size
+    if residual_vectors and i.size > n_fixed + residual_vectors:
+        phi = np.hstack([phi, _residual_inertia_vectors(fact, Kib, Mii, Mib, phi, int(residual_vectors))])
+    # Rayleigh-Ritz in the span: exactly M-orthonormal, K-diagonal modes (with residual vectors:
+    # the first n_fixed Ritz values are the fixed-interface modes, the rest lie above them)
+    if phi.shape[1]:
         Mq = phi.T @ (Mii @ phi)
         Kq = phi.T @ (Kii @ phi)
         lam, V = scipy.linalg.eigh(0.5 * (Kq + Kq.T), 0.5 * (Mq + Mq.T))
@@ -1108,8 +1163,9 @@ def craig_bampton(
         model=reduced,
         boundary=np.asarray(phys, dtype=int),
         interior=np.asarray(interior_full, dtype=int),
-        mode_frequencies_hz=np.sqrt(lam) / (2 * math.pi),
+        mode_frequencies_hz=np.sqrt(lam[:n_fixed]) / (2 * math.pi),
         cutoff_hz=cut,
+        residual_frequencies_hz=np.sqrt(lam[n_fixed:]) / (2 * math.pi),
         solver=solver_used,
         seconds={"springs": t_springs - t_start, "coordinates": t_coord - t_springs, "factorize": t1 - t0, "modes": t2 - t1,
                      "constraint_modes": t3 - t2, "total": t4 - t_start},
