@@ -80,8 +80,9 @@ Phi``: Psi (n_i x n_b) is the only dense interior x boundary array, ``M_ii Psi``
 whole, and the transformed sparse matrices are released once their blocks are taken. The
 expansion, when kept, is filled in row blocks (Psi and T, nothing more). Fine reference brake
 (217,821 DOFs, 462 contact nodes: 1,466 boundary coordinates, 216,355 interior DOFs, 99 modes,
-1,565 reduced DOFs), PARDISO with 2 MKL threads, expansion not kept, load ~1.3: reduction 407 s
-wall (factorise 10, modes 123, of which 89 s are 352 solves, constraint modes 260), peak RSS
+1,565 reduced DOFs), plain Craig-Bampton, PARDISO with 2 MKL threads, expansion not kept, load
+~1.3: reduction 407 s wall (factorise 10, modes 123, of which 89 s are 352 solves, constraint
+modes 260; with the 32 residual vectors, load 1.2: 370 s, modes 115, constraint modes 229), peak RSS
 6.5 GB (the unstreamed code: 7.5 GB after the mode solve, before its Psi and M_ii Psi of
 2.5 GB each). Psi is 2.5 GB; the Cholesky
 factor of K_ii has 151 M entries (the coordinate change fills K_ii to 37 M nonzeros; the
