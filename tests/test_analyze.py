@@ -112,3 +112,20 @@ def test_energy_shares_of_the_reduced_brake_count_element_terms_once():
     # the friction material's energy lands on the pads: measured mean share 0.099 over 60 modes;
     # K0 holds no pad element, so without the split the pads would get ~0
     assert pad_strain > 0.05 * len(parts)
+
+
+def test_residual_vectors_key_reaches_the_reduction():
+    """[reduction] residual_vectors: 32 by default on top of the fixed-interface modes, 0 gives
+    plain Craig-Bampton; the coupled system grows by exactly that many modal coordinates."""
+    from squeal.analysis import build_model
+    from squeal.config import validate
+
+    def model(**red):
+        cfg = validate({"stationary": {"mesh": "coarse"}, "contact": {"static": False}, "reduction": red}, "test")
+        return build_model(cfg)
+
+    default, plain = model(), model(residual_vectors=0)
+    assert default.info["residual_vectors"] == 32 and plain.info["residual_vectors"] == 0
+    assert default.info["fixed_interface_modes"] == plain.info["fixed_interface_modes"]
+    assert default.info["reduced_dofs"] == plain.info["reduced_dofs"] + 32
+    assert default.brake.system.n == plain.brake.system.n + 32
