@@ -803,3 +803,36 @@ def test_expansion_is_optional_and_the_rest_unchanged(coarse_brake, coarse_dense
     assert _rel(res.model.stiffness, coarse_dense.model.stiffness) < 1e-10  # rounding, as above
     with pytest.raises(ParameterError, match="block_columns"):
         craig_bampton(coarse_brake, block_columns=0)
+
+
+def test_woodbury_interior_equals_the_direct_factor(blocks, monkeypatch):
+    """interior="woodbury": K'_ii^{-1} through the physical interior (pivots held) and a rank
+    2 x pivots Woodbury correction, the fine mesh's factor (99 M instead of 151 M entries).
+    The same operator up to the rounding of the correction: the fixed-interface modes agree to
+    8e-14 (measured), the reduced frequencies to 5.7e-7 (the constraint modes carry the
+    correction's cancellation: solve residual 3e-12 against ~1e-15 direct), far below the
+    reduction's own 0.13 % error. "auto" keeps the direct factor below SPLU_AUTO_LIMIT."""
+    from squeal.stationary import reduction as R
+
+    a = craig_bampton(blocks, interior="direct")
+    b = craig_bampton(blocks, interior="woodbury")
+    auto = craig_bampton(blocks)
+    assert b.solver.endswith("+woodbury") and not a.solver.endswith("+woodbury") and auto.solver == a.solver
+    np.testing.assert_allclose(b.mode_frequencies_hz, a.mode_frequencies_hz, rtol=1e-10)
+    fa, fb = eig_hz(a.model), eig_hz(b.model)
+    assert np.max(np.abs(fb / fa - 1)) < 5e-6
+    # the factorisation itself: residual of K'_ii X = B
+    seen = {}
+    orig = R._fixed_interface_modes
+
+    def spy(Kii, Mii, fact, *args):
+        seen["K"], seen["fact"] = Kii, fact
+        return orig(Kii, Mii, fact, *args)
+
+    monkeypatch.setattr(R, "_fixed_interface_modes", spy)
+    craig_bampton(blocks, interior="woodbury")
+    B = np.random.default_rng(1).standard_normal((seen["K"].shape[0], 4))
+    X = seen["fact"].solve(B)
+    assert np.linalg.norm(seen["K"] @ X - B) <= 1e-10 * np.linalg.norm(B)
+    with pytest.raises(ParameterError, match="interior 'woodbury2'"):
+        craig_bampton(blocks, interior="woodbury2")

@@ -730,6 +730,51 @@ def _factorize_spd(A, solver):
     return factorize(A, use, spd=True)
 
 
+def _woodbury_interior(K_phys, P, rest, pivots, i, solver):
+    """``K_ii^{-1}`` of the generalised interior through the physical one (no fill from P).
+
+    The coordinate change x = P x' fills the interior stiffness: P writes each pivot DOF as a
+    combination of its spring patch, so ``K'_ii = P_i^T K P_i`` couples whole patches (the fine
+    reference brake: 37 M nonzeros and a 151 M-entry Cholesky factor, against 99 M for the
+    physical interior with the pivots held). Exactly, with ``A = K_rr`` (the physical interior
+    rows and columns), ``W = -P[pivots, i]`` (the pivots' dependence on interior DOFs) and
+    ``U = [K_rp, W^T]``::
+
+        K'_ii = A - K_rp W - W^T K_pr + W^T K_pp W = A + U C U^T,   C = [[0, -I], [-I, K_pp]]
+
+    so ``K'_ii^{-1} B = Y - Z H^{-1} U^T Y`` with ``Y = A^{-1} B``, ``Z = A^{-1} U`` (2 x pivots
+    solves, once) and the capacitance ``H = C^{-1} + U^T Z``, ``C^{-1} = [[-K_pp, -I], [-I, 0]]``
+    (Woodbury). A is SPD (the physical structure held at the boundary and the pivots). The
+    correction cancels part of Y, so the residual of ``K'_ii X = B`` is ~1e-12 relative instead
+    of ~1e-16 (see the module docstring for what that does to the reduced frequencies).
+    Returns a :class:`~squeal.stationary.linsolve.Factorization`.
+    """
+    from .linsolve import Factorization
+
+    t0 = time.perf_counter()
+    K_phys = sps.csr_matrix(K_phys)
+    ri = rest[i]
+    Kr = K_phys[ri]
+    A = Kr[:, ri].tocsc()
+    Krp = Kr[:, pivots].tocsc()
+    Kpp = K_phys[pivots][:, pivots].toarray()
+    W = -sps.csr_matrix(P)[pivots][:, i]
+    U = sps.hstack([Krp, W.T], format="csc")
+    m = pivots.size
+    fa = _factorize_spd(A, solver)
+    del A, Kr
+    Z = np.asarray(fa.solve(U.toarray()))
+    UT = U.T.tocsr()
+    H = np.block([[-Kpp, -np.eye(m)], [-np.eye(m), np.zeros((m, m))]]) + UT @ Z
+    lu = scipy.linalg.lu_factor(H)
+
+    def solve(B):
+        Y = np.asarray(fa.solve(B))
+        return Y - Z @ scipy.linalg.lu_solve(lu, UT @ Y)
+
+    return Factorization(i.size, f"{fa.method}+woodbury", solve, time.perf_counter() - t0, fa.close)
+
+
 def _classify_springs(springs, max_spring_rank: int, tol: float, max_support: int):
     """(exact [(spring, G, w)], projected [spring]) for the generalised mode."""
     exact, projected = [], []
@@ -814,6 +859,9 @@ def _constraint_modes(fact, Kib, Mii, Mib, Kbb, Mbb, phi, block_columns: int | N
     return psi, Kbb_red, Mbb_red, Mbq
 
 
+#: Ways of factorising the generalised interior (``interior=``, see :func:`_woodbury_interior`).
+INTERIOR_METHODS = ("auto", "direct", "woodbury")
+
 #: Residual-inertia vectors of :func:`craig_bampton` by default (see :func:`_residual_inertia_vectors`).
 RESIDUAL_VECTORS = 32
 
@@ -859,6 +907,7 @@ def craig_bampton(
     physical_springs=(),
     block_columns: int | None = None,
     residual_vectors: int | None = None,
+    interior: str = "auto",
 ) -> ReductionResult:
     """Craig-Bampton reduction of *model* (see the module docstring).
 
@@ -908,6 +957,12 @@ def craig_bampton(
         Constraint modes per block of right-hand sides (:func:`_constraint_modes`). Default: as
         many as fit :data:`CONSTRAINT_BLOCK_BYTES` per dense block (all of them for the default
         reference brake, 77 for the fine one). The result does not depend on it beyond rounding.
+    interior : ``"auto"``, ``"direct"`` or ``"woodbury"``
+        How ``K_ii`` of the generalised boundary is factorised: directly (``"direct"``), or
+        through the physical interior and a Woodbury correction of rank 2 x pivots
+        (:func:`_woodbury_interior`: a smaller factor, the same operator up to rounding).
+        ``"auto"``: Woodbury above :data:`SPLU_AUTO_LIMIT` interior DOFs (the fine mesh), direct
+        below (the default mesh is unchanged bit for bit).
     residual_vectors : int, optional
         Residual-inertia vectors added to the fixed-interface modes (see
         :func:`_residual_inertia_vectors`); 0: plain Craig-Bampton. Default
@@ -919,6 +974,8 @@ def craig_bampton(
     ReductionResult
     """
     t_start = time.perf_counter()
+    if interior not in INTERIOR_METHODS:
+        raise ParameterError(f"interior '{interior}' is not one of {INTERIOR_METHODS}{nearest(str(interior), INTERIOR_METHODS)}")
     if residual_vectors is None:
         residual_vectors = 0 if n_modes is not None else RESIDUAL_VECTORS
     if isinstance(residual_vectors, bool) or int(residual_vectors) != residual_vectors or residual_vectors < 0:
@@ -1010,8 +1067,17 @@ def craig_bampton(
     del Kr, Mr, K0x, Mx, Kcb  # the transformed matrices are not needed past their blocks
 
     t0 = time.perf_counter()
+    woodbury = generalised and gc.pivots.size > 0 and (interior == "woodbury" or (interior == "auto" and i.size > SPLU_AUTO_LIMIT))
     try:
-        fact = _factorize_spd(Kii, solver)
+        if woodbury:
+            Kphys = K0
+            for s_ in projected:
+                if s_.value:
+                    Kphys = Kphys + s_.value * sps.csr_matrix(s_.matrix)
+            fact = _woodbury_interior(Kphys, P, gc.rest, gc.pivots, i, solver)
+            del Kphys
+        else:
+            fact = _factorize_spd(Kii, solver)
     except ParameterError as exc:
         raise ParameterError(
             f"craig_bampton: K_ii (the stiffness with all boundary DOFs fixed) cannot be factorised: {exc}. "
