@@ -162,7 +162,10 @@ def bench_stationary(report):
     fine mesh is reduced without the dense expansion (``keep_expansion=False``: n_full x n_reduced
     doubles, 2.7 GB). ``solver="auto"`` uses PARDISO for it when pypardiso is installed
     (``pip install '.[fast]'``), else SuperLU (its minimum-degree factor of the fine interior: 402 M
-    entries, 109 s, 4.5 GB peak).
+    entries, 109 s, 4.5 GB peak); above 50,000 interior DOFs through the Woodbury interior. After
+    each timing (not counted in it): the reduced frequencies below 10 kHz against the full model's
+    (eigsh, shift-invert with the same back end; the fine one only with PARDISO), target 0.5 %,
+    and for the default mesh plain Craig-Bampton beside them.
     """
     import os
 
@@ -196,24 +199,26 @@ def bench_stationary(report):
                     f"constraint modes {sec['constraint_modes']:.1f}); CPU {cpu:.1f} s; peak RSS {rss:,.0f} MiB; load {load:.1f} at start"
                     + (", expansion not kept" if fine else ""))
         report.target(f"{mesh} model built and reduced under {limit_s:g} s", total < limit_s, f"{total:.1f} s")
-        if not fine:
-            _bench_reduction_accuracy(report, model, red)
+        if not fine or pardiso_available():  # the fine model's eigsh wants PARDISO's factor
+            _bench_reduction_accuracy(report, model, red, mesh)
         if fine:
             report.target("fine model >= 200,000 DOFs under 8 GB", model.n >= 200_000 and rss < 8192,
                           f"{model.n:,} DOFs, peak RSS {rss / 1024:.2f} GiB")
         del model, red
 
 
-def _bench_reduction_accuracy(report, model, red, band_top_hz: float = 10e3):
+def _bench_reduction_accuracy(report, model, red, mesh: str, band_top_hz: float = 10e3):
     """Reduced frequencies below the band top against the full sparse model (eigsh), and plain CB beside them."""
     import scipy.sparse.linalg as spla
 
-    from .stationary.reduction import craig_bampton
+    from .stationary.reduction import _factorize_spd, craig_bampton
 
     t0 = time.perf_counter()
+    K = model.stiffness_matrix().tocsc()
+    fact = _factorize_spd(K, "auto")  # shift-invert at 0 with the reduction's own back end
     k = 20
     while True:  # enough eigenpairs to pass the band top
-        lam = spla.eigsh(model.stiffness_matrix().tocsc(), k=k, M=model.mass.tocsc(), sigma=0.0, return_eigenvectors=False)
+        lam = spla.eigsh(K, k=k, M=model.mass.tocsc(), sigma=0.0, OPinv=fact.as_operator(), return_eigenvectors=False, tol=1e-12)
         full = np.sqrt(np.sort(np.abs(lam))) / (2 * np.pi)
         if full[-1] > band_top_hz or k >= model.n - 2:
             break
@@ -226,15 +231,22 @@ def _bench_reduction_accuracy(report, model, red, band_top_hz: float = 10e3):
         w = scipy.linalg.eigh(K, M, eigvals_only=True, subset_by_index=[0, int(sel.sum()) - 1])
         return np.sqrt(np.abs(w)) / (2 * np.pi) / full[sel] - 1
 
+    fact.close()
+    plain = mesh != "fine"  # plain Craig-Bampton beside it, where a second reduction is cheap
     err = band_error(red)
-    plain = band_error(craig_bampton(model, band_top_hz=band_top_hz, keep_expansion=False, residual_vectors=0))
-    report.line(f"  default: {int(sel.sum())} modes below {band_top_hz:g} Hz (full eigsh {t_full:.1f} s); largest error "
-                f"{100 * err.max():.3f} % with {red.n_residual} residual-inertia vectors ({red.model.n} DOFs), "
-                f"plain Craig-Bampton {100 * plain.max():.3f} % ({red.model.n - red.n_residual} DOFs)")
-    report.record("stationary_default_accuracy", {"max_error": float(err.max()), "plain_max_error": float(plain.max()),
-                                                  "modes": int(sel.sum())})
-    report.target("reduced frequencies within 0.5 % of the full model below the band top (default cut-off)",
-                  bool(err.max() <= 5e-3 and err.min() > -1e-9), f"max {100 * err.max():.3f} %")
+    text = (f"  {mesh}: {int(sel.sum())} modes below {band_top_hz:g} Hz (full eigsh {t_full:.1f} s); largest error "
+            f"{100 * err.max():.4f} % with {red.n_residual} residual-inertia vectors ({red.model.n} DOFs, {red.solver}), "
+            f"lowest {100 * err.min():.2e} %")
+    rec = {"max_error": float(err.max()), "min_error": float(err.min()), "modes": int(sel.sum())}
+    if plain:
+        e0 = band_error(craig_bampton(model, band_top_hz=band_top_hz, keep_expansion=False, residual_vectors=0))
+        text += f"; plain Craig-Bampton {100 * e0.max():.3f} % ({red.model.n - red.n_residual} DOFs)"
+        rec["plain_max_error"] = float(e0.max())
+    report.line(text)
+    report.record(f"stationary_{mesh}_accuracy", rec)
+    # a Ritz method gives upper bounds; the Woodbury interior's rounding may put one 1e-4 below
+    report.target(f"{mesh}: reduced frequencies within 0.5 % of the full model below the band top (default cut-off)",
+                  bool(err.max() <= 5e-3 and err.min() > -1e-4), f"max {100 * err.max():.4f} %")
 
 
 @register("fmu")

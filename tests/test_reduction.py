@@ -810,8 +810,9 @@ def test_woodbury_interior_equals_the_direct_factor(blocks, monkeypatch):
     2 x pivots Woodbury correction, the fine mesh's factor (99 M instead of 151 M entries).
     The same operator up to the rounding of the correction: the fixed-interface modes agree to
     8e-14 (measured), the reduced frequencies to 5.7e-7 (the constraint modes carry the
-    correction's cancellation: solve residual 3e-12 against ~1e-15 direct), far below the
-    reduction's own 0.13 % error. "auto" keeps the direct factor below SPLU_AUTO_LIMIT."""
+    correction's cancellation: solve residual 3e-12 against ~1e-15 direct; fine brake 1.2e-4),
+    far below the reduction's own 0.13 % error. "auto" keeps the direct factor below
+    SPLU_AUTO_LIMIT."""
     from squeal.stationary import reduction as R
 
     a = craig_bampton(blocks, interior="direct")

@@ -91,6 +91,18 @@ solve costs 140-250 ms per right-hand side in any block (memory bound; 190 ms on
 so the ~1,820 solves are ~80 % of the time. Without pypardiso (SuperLU, symmetric mode): factor
 402 M entries in 114 s, reduction 576 s, peak RSS 7.6 GB.
 
+Interior factor: above :data:`SPLU_AUTO_LIMIT` interior DOFs ``interior="auto"`` factorises the
+physical interior with the pivots held (no fill from the coordinate change) and applies
+``K'_ii^{-1}`` by a Woodbury correction of rank 2 x pivots (:func:`_woodbury_interior`). Fine
+reference brake, PARDISO, with the residual vectors, load ~1.2: reduction 245 s (factorise +
+correction 14.8, modes 74.0, constraint modes 142.7) against 348-424 s with the direct factor
+of the transformed interior; peak RSS 6.2 GB. The correction's rounding (solve residual ~1e-12)
+moves reduced frequencies by up to 1.2e-4 relative on the fine mesh (5.7e-7 on the two-block
+test model, 8.6e-7 on the default brake): against the full fine model (eigsh, 56 modes below
+10 kHz) the largest error is 0.4299 % either way, the lowest reduced frequency lies 1.7e-5
+below its full value (the Ritz upper bound holds only to that rounding). Below the limit the
+direct factor is kept (the default mesh is unchanged).
+
 Cut-off: fixed-interface modes up to ``cutoff_hz`` (default 2.5 x ``band_top_hz``, i.e.
 25 kHz for a 10 kHz analysis band) are kept. The block method grows its Krylov space until the
 first Ritz value above the cut-off has converged; ARPACK grows its request until the highest
