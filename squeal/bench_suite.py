@@ -9,6 +9,7 @@ import scipy.linalg
 import scipy.optimize
 
 from .bench import best_of, peak_rss_mib, register
+from .system import _dense
 from . import bench_gap  # noqa: F401 - registers 'gap' (issue 8)
 
 # The eigen benchmark's model is built once per process and shared.
@@ -46,7 +47,7 @@ def _attainable_accuracy(sys_pencil, sys_real):
     lam = -mu
     yBx = np.abs(np.sum(Y.conj() * (B @ X), axis=0))
     kn = (np.linalg.norm(A, 2) + np.abs(lam) * np.linalg.norm(B, 2)) * np.linalg.norm(X, axis=0) * np.linalg.norm(Y, axis=0)
-    M, C, K = (np.asarray(a.toarray() if hasattr(a, "toarray") else a) for a in (sys_real.M, sys_real.C, sys_real.K))
+    M, C, K = (_dense(a) for a in (sys_real.M, sys_real.C, sys_real.K))
     n = M.shape[0]
     S = np.zeros((2 * n, 2 * n))
     S[:n, n:] = np.eye(n)
@@ -227,7 +228,7 @@ def _bench_reduction_accuracy(report, model, red, mesh: str, band_top_hz: float 
     sel = full < band_top_hz
 
     def band_error(r):
-        M, K = (np.asarray(a.toarray() if hasattr(a, "toarray") else a) for a in (r.model.mass, r.model.stiffness_matrix()))
+        M, K = (_dense(a) for a in (r.model.mass, r.model.stiffness_matrix()))
         w = scipy.linalg.eigh(K, M, eigvals_only=True, subset_by_index=[0, int(sel.sum()) - 1])
         return np.sqrt(np.abs(w)) / (2 * np.pi) / full[sel] - 1
 

@@ -93,7 +93,7 @@ def _refined_left(system: SecondOrderSystem, lam: np.ndarray, Y: np.ndarray) -> 
     smaller than a when |lam| ||M|| >> 1, so b alone carries a large relative error; one solve
     with P(lam)^H (nearly singular, as inverse iteration wants) restores a backward error of a few eps.
     """
-    M, C, K = (np.asarray(a.toarray() if hasattr(a, "toarray") else a) for a in (system.M, system.C, system.K))
+    M, C, K = (_dense(a) for a in (system.M, system.C, system.K))
     out = np.array(Y, dtype=complex)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", scipy.linalg.LinAlgWarning)
@@ -117,7 +117,7 @@ def solve_standard(system: SecondOrderSystem, left: bool = False, vectors: bool 
     Real systems (the real cos/sin disc basis) are solved in real arithmetic (LAPACK dgeev),
     which returns exact conjugate pairs.
     """
-    M, C, K = (np.asarray(a.toarray() if hasattr(a, "toarray") else a) for a in (system.M, system.C, system.K))
+    M, C, K = (_dense(a) for a in (system.M, system.C, system.K))
     n = system.n
     lu = scipy.linalg.lu_factor(M, check_finite=False)
     X = scipy.linalg.lu_solve(lu, np.hstack([K, C]), check_finite=False)

@@ -45,7 +45,7 @@ from .mindlin import (
     _sign_at_outer_edge,
     solve_family,
 )
-from .plate import check_annulus
+from .plate import Annulus, check_annulus
 
 __all__ = ["InPlaneEdge", "InPlaneDisc", "InPlaneModes"]
 
@@ -88,33 +88,19 @@ class InPlaneEdge:
 
 
 @dataclass(frozen=True)
-class InPlaneDisc:
+class InPlaneDisc(Annulus):
     """Plane-stress annulus a..b, free at b, on :class:`InPlaneEdge` at a.
 
     Parameters
     ----------
-    inner_radius, outer_radius : float
-        a and b (m), 0 < a < b.
-    thickness : float
-        h (m).
-    youngs_modulus : float
-        E (Pa).
-    poissons_ratio : float
-        nu, in (-1, 0.5).
-    density : float
-        rho (kg/m^3).
+    inner_radius, outer_radius, thickness, youngs_modulus, poissons_ratio, density
+        Geometry and material (:class:`Annulus`).
     edge : InPlaneEdge
         Inner-edge support; clamped by default.
     damping_ratio : float
         Modal damping ratio of every mode.
     """
 
-    inner_radius: float
-    outer_radius: float
-    thickness: float
-    youngs_modulus: float
-    poissons_ratio: float
-    density: float
     edge: InPlaneEdge = field(default_factory=InPlaneEdge.clamped)
     damping_ratio: float = 0.0
 
@@ -124,23 +110,8 @@ class InPlaneDisc:
     @classmethod
     def from_plate(cls, plate, edge: InPlaneEdge | None = None, **kwargs) -> "InPlaneDisc":
         """The in-plane model of a plate's annulus (geometry, material, damping); clamped by default."""
-        base = dict(
-            inner_radius=plate.inner_radius, outer_radius=plate.outer_radius, thickness=plate.thickness,
-            youngs_modulus=plate.youngs_modulus, poissons_ratio=plate.poissons_ratio, density=plate.density,
-            edge=InPlaneEdge.clamped() if edge is None else edge, damping_ratio=plate.damping_ratio,
-        )
-        base.update(kwargs)
-        return cls(**base)
-
-    @property
-    def membrane_stiffness(self) -> float:
-        """A = E h / (1 - nu^2) in N/m."""
-        return self.youngs_modulus * self.thickness / (1.0 - self.poissons_ratio**2)
-
-    @property
-    def mass_per_area(self) -> float:
-        """rho h in kg/m^2."""
-        return self.density * self.thickness
+        return cls(**{**plate.annulus(), "edge": InPlaneEdge.clamped() if edge is None else edge,
+                      "damping_ratio": plate.damping_ratio, **kwargs})
 
     def _rigid_body_orders(self) -> set[int]:
         kr, kt = self.edge.radial_stiffness, self.edge.tangential_stiffness

@@ -66,7 +66,7 @@ import scipy.linalg
 from numpy.polynomial import legendre as npleg
 
 from ..errors import ParameterError
-from .plate import AnnularPlate, InnerEdge, check_annulus
+from .plate import AnnularPlate, Annulus, InnerEdge, check_annulus
 
 __all__ = ["MindlinPlate", "MindlinModes", "DEFAULT_SHEAR_FACTOR"]
 
@@ -200,21 +200,13 @@ def solve_family(K: np.ndarray, M: np.ndarray, keep: np.ndarray, count: int, shi
 
 # ---------------------------------------------------------------------- the plate
 @dataclass(frozen=True)
-class MindlinPlate:
+class MindlinPlate(Annulus):
     """A Mindlin annular plate, free at r = b, supported by :class:`InnerEdge` at r = a.
 
     Parameters
     ----------
-    inner_radius, outer_radius : float
-        a and b (m), 0 < a < b.
-    thickness : float
-        h (m).
-    youngs_modulus : float
-        E (Pa).
-    poissons_ratio : float
-        nu, in (-1, 0.5).
-    density : float
-        rho (kg/m^3).
+    inner_radius, outer_radius, thickness, youngs_modulus, poissons_ratio, density
+        Geometry and material (:class:`Annulus`).
     edge : InnerEdge
         Inner-edge support (k_w on w, k_phi on psi_r); clamped by default.
     damping_ratio : float
@@ -225,12 +217,6 @@ class MindlinPlate:
         Include the rotary inertia rho h^3/12 of psi_r, psi_theta (default True).
     """
 
-    inner_radius: float
-    outer_radius: float
-    thickness: float
-    youngs_modulus: float
-    poissons_ratio: float
-    density: float
     edge: InnerEdge = field(default_factory=InnerEdge.clamped)
     damping_ratio: float = 0.0
     shear_factor: float = DEFAULT_SHEAR_FACTOR
@@ -244,28 +230,12 @@ class MindlinPlate:
     @classmethod
     def from_plate(cls, plate: AnnularPlate, **kwargs) -> "MindlinPlate":
         """The Mindlin counterpart of a Kirchhoff :class:`AnnularPlate` (same geometry, material, edge)."""
-        base = dict(
-            inner_radius=plate.inner_radius, outer_radius=plate.outer_radius, thickness=plate.thickness,
-            youngs_modulus=plate.youngs_modulus, poissons_ratio=plate.poissons_ratio, density=plate.density,
-            edge=plate.edge, damping_ratio=plate.damping_ratio,
-        )
-        base.update(kwargs)
-        return cls(**base)
-
-    @property
-    def flexural_rigidity(self) -> float:
-        """D = E h^3 / (12 (1 - nu^2)) in N m."""
-        return self.youngs_modulus * self.thickness**3 / (12.0 * (1.0 - self.poissons_ratio**2))
+        return cls(**{**plate.annulus(), "edge": plate.edge, "damping_ratio": plate.damping_ratio, **kwargs})
 
     @property
     def shear_modulus(self) -> float:
         """G = E / (2 (1 + nu)) in Pa."""
         return self.youngs_modulus / (2.0 * (1.0 + self.poissons_ratio))
-
-    @property
-    def mass_per_area(self) -> float:
-        """rho h in kg/m^2."""
-        return self.density * self.thickness
 
     @property
     def rotary_inertia_per_area(self) -> float:

@@ -39,7 +39,7 @@ from ..checks import in_open_interval, nonnegative, positive
 from ..errors import ParameterError
 from .radial_fe import radial_fe_eigenvalues
 
-__all__ = ["InnerEdge", "AnnularPlate", "PlateModes"]
+__all__ = ["Annulus", "InnerEdge", "AnnularPlate", "PlateModes"]
 
 _QUAD_X, _QUAD_W = np.polynomial.legendre.leggauss(160)
 
@@ -104,8 +104,8 @@ def check_annulus(obj, edge_type: type, positive_names=()) -> None:
 
 
 @dataclass(frozen=True)
-class AnnularPlate:
-    """A Kirchhoff annular plate, free at r = b, supported by :class:`InnerEdge` at r = a.
+class Annulus:
+    """Geometry and material of an annular disc a <= r <= b, shared by the disc models.
 
     Parameters
     ----------
@@ -119,10 +119,6 @@ class AnnularPlate:
         nu, in (-1, 0.5).
     density : float
         rho (kg/m^3).
-    edge : InnerEdge
-        Inner-edge support; clamped by default.
-    damping_ratio : float
-        Modal damping ratio xi of every disc mode (the paper uses 0).
     """
 
     inner_radius: float
@@ -131,11 +127,10 @@ class AnnularPlate:
     youngs_modulus: float
     poissons_ratio: float
     density: float
-    edge: InnerEdge = field(default_factory=InnerEdge.clamped)
-    damping_ratio: float = 0.0
 
-    def __post_init__(self):
-        check_annulus(self, InnerEdge)
+    def annulus(self) -> dict:
+        """The six geometry and material fields as keyword arguments (for another disc model)."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(Annulus)}
 
     @property
     def flexural_rigidity(self) -> float:
@@ -143,9 +138,35 @@ class AnnularPlate:
         return self.youngs_modulus * self.thickness**3 / (12.0 * (1.0 - self.poissons_ratio**2))
 
     @property
+    def membrane_stiffness(self) -> float:
+        """A = E h / (1 - nu^2) in N/m."""
+        return self.youngs_modulus * self.thickness / (1.0 - self.poissons_ratio**2)
+
+    @property
     def mass_per_area(self) -> float:
         """rho h in kg/m^2."""
         return self.density * self.thickness
+
+
+@dataclass(frozen=True)
+class AnnularPlate(Annulus):
+    """A Kirchhoff annular plate, free at r = b, supported by :class:`InnerEdge` at r = a.
+
+    Parameters
+    ----------
+    inner_radius, outer_radius, thickness, youngs_modulus, poissons_ratio, density
+        Geometry and material (:class:`Annulus`).
+    edge : InnerEdge
+        Inner-edge support; clamped by default.
+    damping_ratio : float
+        Modal damping ratio xi of every disc mode (the paper uses 0).
+    """
+
+    edge: InnerEdge = field(default_factory=InnerEdge.clamped)
+    damping_ratio: float = 0.0
+
+    def __post_init__(self):
+        check_annulus(self, InnerEdge)
 
     def beta(self, omega: float | np.ndarray) -> np.ndarray:
         """Wave number beta (1/m) of angular frequency omega (rad/s): beta^4 = rho h omega^2 / D."""

@@ -34,8 +34,8 @@ model's weighted chi-square is below its 99 % quantile for all n rows" is report
 (``noise["base_consistent_with_noise"]``) but does not veto: it spreads a targeted signal over
 every row, growth rates included, and so missed effects that the targeted test (a) finds on
 held-out rows (virtual-rig gyroscopic cases: held-out chi-square drops 43-65 while the base's
-omnibus chi-square sat below its 99 % quantile). Effects are ranked by the held-out gap after; the winner is the best-ranked effect that beats noise, else
-``none``. The second effect is fitted the same way on top of the winner (the winner held at its
+omnibus chi-square sat below its 99 % quantile). Effects are ranked by the held-out gap after;
+the winner is the best-ranked effect that beats noise, else ``none``. The second effect is fitted the same way on top of the winner (the winner held at its
 full-data fit; on brake rows, a second effect that changes the brake on top of a winner that
 changes it, on a table of half the points, since its spectra are new).
 """

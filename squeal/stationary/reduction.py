@@ -1081,11 +1081,8 @@ def craig_bampton(
     t0 = time.perf_counter()
     woodbury = generalised and gc.pivots.size > 0 and (interior == "woodbury" or (interior == "auto" and i.size > SPLU_AUTO_LIMIT))
     try:
-        if woodbury:
-            Kphys = K0
-            for s_ in projected:
-                if s_.value:
-                    Kphys = Kphys + s_.value * sps.csr_matrix(s_.matrix)
+        if woodbury:  # the stiffness K_ii is the transform of: K0 and the projected springs
+            Kphys = K0 + sum((s_.value * sps.csr_matrix(s_.matrix) for s_ in projected if s_.value), sps.csr_matrix(K0.shape))
             fact = _woodbury_interior(Kphys, P, gc.rest, gc.pivots, i, solver)
             del Kphys
         else:
