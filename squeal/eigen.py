@@ -26,7 +26,8 @@ import scipy.linalg
 from .parametric import OperatingPoint
 from .system import SecondOrderSystem, _dense
 
-__all__ = ["Spectrum", "solve_pencil", "solve_pencil_scaled", "solve_standard", "spectrum", "noise_index"]
+__all__ = ["Spectrum", "solve_pencil", "solve_pencil_scaled", "solve_standard", "spectrum", "noise_index",
+           "backward_errors", "condition_numbers"]
 
 
 def noise_index(lam: np.ndarray) -> np.ndarray:
@@ -137,6 +138,48 @@ def solve_standard(system: SecondOrderSystem, left: bool = False, vectors: bool 
         lam, Xr = scipy.linalg.eig(A, check_finite=False, overwrite_a=True)
         Y = None
     return lam, Xr[:n], Y
+
+
+def _norm_weight(system: SecondOrderSystem, lam: np.ndarray) -> tuple[np.ndarray, tuple]:
+    """``|lam|^2 ||M|| + |lam| ||C|| + ||K||`` (2-norms) per eigenvalue, with the dense matrices."""
+    M, C, K = (_dense(a) for a in (system.M, system.C, system.K))
+    nM, nC, nK = (np.linalg.norm(a, 2) for a in (M, C, K))
+    a = np.abs(np.asarray(lam))
+    return a * a * nM + a * nC + nK, (M, C, K)
+
+
+def backward_errors(system: SecondOrderSystem, lam, X) -> np.ndarray:
+    """Norm-wise backward error of each eigenpair of ``P(lam) = lam^2 M + lam C + K`` (Tisseur 2000).
+
+    ``eta_j = ||P(lam_j) x_j|| / ((|lam_j|^2 ||M|| + |lam_j| ||C|| + ||K||) ||x_j||)``: the
+    smallest relative perturbation of M, C and K of which (lam_j, x_j) is an exact eigenpair.
+    A backward-stable solve gives a small multiple of the machine epsilon.
+    """
+    lam = np.atleast_1d(np.asarray(lam))
+    w, (M, C, K) = _norm_weight(system, lam)
+    out = np.empty(lam.size)
+    for j, l in enumerate(lam):
+        x = X[:, j]
+        out[j] = np.linalg.norm((l * l * M + l * C + K) @ x) / (w[j] * np.linalg.norm(x))
+    return out
+
+
+def condition_numbers(system: SecondOrderSystem, lam, X, Y) -> np.ndarray:
+    """Relative condition number of each simple eigenvalue of the quadratic problem (Tisseur 2000).
+
+    ``kappa_j = (|lam|^2 ||M|| + |lam| ||C|| + ||K||) ||x|| ||y|| / (|lam| |y^H (2 lam M + C) x|)``
+    from the right and left vectors: a relative perturbation eta of M, C and K moves lam_j by at
+    most about ``eta kappa_j |lam_j|``, so ``backward_errors * condition_numbers`` bounds the
+    relative error of a computed eigenvalue (to first order).
+    """
+    lam = np.atleast_1d(np.asarray(lam))
+    w, (M, C, K) = _norm_weight(system, lam)
+    out = np.empty(lam.size)
+    for j, l in enumerate(lam):
+        x, y = X[:, j], Y[:, j]
+        den = abs(l) * abs(y.conj() @ ((2 * l) * M + C) @ x)
+        out[j] = np.inf if den == 0 else w[j] * np.linalg.norm(x) * np.linalg.norm(y) / den
+    return out
 
 
 @dataclass(frozen=True)

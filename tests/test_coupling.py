@@ -5,7 +5,8 @@ import pytest
 import scipy.linalg
 
 from squeal.coupling import couple
-from squeal.eigen import solve_pencil, solve_pencil_scaled, solve_standard, spectrum
+from squeal.eigen import (backward_errors, condition_numbers, solve_pencil, solve_pencil_scaled, solve_standard,
+                          spectrum)
 from squeal.minimal import two_dof, two_dof_threshold
 
 from toy import toy_disc, toy_stationary
@@ -238,23 +239,27 @@ def test_left_vectors_solve_the_adjoint_and_give_the_eigenvalue_derivative(toy, 
     sys = brake.system.at(p)
     s = spectrum(sys, solver, left=True)
     M, C, K = sys.M, sys.C, sys.K
+    eps = np.finfo(float).eps
     for j, lam in enumerate(s.eigenvalues):
-        y = s.left[:, j]
+        y, x = s.left[:, j], s.vectors[:, j]
         P = lam**2 * M + lam * C + K
-        # companion solve: backward error a few eps of ||P(lam)|| (measured ~3e-16), 1e-12 leaves
-        # room for scaling. QZ on the unbalanced pencil gets lam itself only to ~1e-10 relative
-        # here (against the companion solve), and the residual at a perturbed lam grows with it
-        # (measured 4e-12): 1e-9 for the baseline. The unconjugated y^T P is ~1e-4, so the check
-        # separates a left vector from a mere transpose.
-        bound = 1e-9 if solver is solve_pencil else 1e-12
-        assert np.linalg.norm(y.conj() @ P) <= bound * np.linalg.norm(P), j
+        # A left vector can be no better than the computed lam allows: sigma_min(P(lam)) is at
+        # most the right residual ||P x|| / ||x||, so the bound is that plus rounding of P, times
+        # n for the solve's own rounding (measured ratio to the bracket: <= 8.7 companion, <= 1.9
+        # QZ; QZ's lam on the unbalanced pencil carries eps * cond ~ 1e-6 relative on its most
+        # non-normal modes, and this bound follows it). The unconjugated y^T P is ~1e-4 ||P||,
+        # so the check still separates a left vector from a mere transpose.
+        bound = sys.n * (np.linalg.norm(P @ x) / np.linalg.norm(x) + eps * np.linalg.norm(P))
+        assert np.linalg.norm(y.conj() @ P) <= bound, j
     # M, C and K all carry friction terms (rows of L1); each is linear in mu, so the
     # difference quotient is exact up to rounding
     Mp, Cp, Kp = brake.system.matrices(brake.system.point(mu + h, omega))
     Mm, Cm, Km = brake.system.matrices(brake.system.point(mu - h, omega))
     dM, dC, dK = ((a - b) / (2 * h) for a, b in ((Mp, Mm), (Cp, Cm), (Kp, Km)))
-    # the reference difference uses the companion solve for both solvers: QZ's ~1e-10 relative
-    # eigenvalue noise divided by 2h would swamp it
+    # the reference difference uses the companion solve for both solvers: QZ's eigenvalue noise
+    # divided by 2h would swamp it
+    ref = spectrum(sys, left=True)
+    err = backward_errors(sys, ref.eigenvalues, ref.vectors) * condition_numbers(sys, ref.eigenvalues, ref.vectors, ref.left)
     lam_p = spectrum(brake.system.at(brake.system.point(mu + h, omega))).eigenvalues
     lam_m = spectrum(brake.system.at(brake.system.point(mu - h, omega))).eigenvalues
     for j, lam in enumerate(s.eigenvalues):
@@ -262,6 +267,10 @@ def test_left_vectors_solve_the_adjoint_and_give_the_eigenvalue_derivative(toy, 
         d = -(y.conj() @ (lam**2 * dM + lam * dC + dK) @ x) / (y.conj() @ (2 * lam * M + C) @ x)
         ip, im = np.argmin(abs(lam_p - lam)), np.argmin(abs(lam_m - lam))
         fd = (lam_p[ip] - lam_m[im]) / (2 * h)
-        # central difference: truncation O(h^2 |lam'''|) and rounding eps |lam| / h ~ 1e-10 |lam|;
-        # 1e-5 of |lam| per unit mu covers both for simple, well-separated eigenvalues
-        assert abs(d - fd) <= 1e-5 * abs(lam), (j, d, fd)
+        # central difference: rounding of each end at most eta * kappa |lam| (backward error
+        # times condition number of the companion solve, a posteriori; at most 1.5e-13 here),
+        # doubled and divided by 2h, with a factor 10 for the change of eta kappa between the
+        # ends; truncation O(h^2 |d3 lam / d mu3|) and the vectors' error in d (QZ: eta kappa
+        # <= 5e-8) are covered by 1e-7 |lam|. Measured |d - fd| <= 2.2e-8 |lam|.
+        r = int(np.argmin(abs(ref.eigenvalues - lam)))
+        assert abs(d - fd) <= (1e-7 + 10 * err[r] / h) * abs(lam), (j, d, fd)

@@ -267,14 +267,20 @@ def test_radial_convergence(thickness):
         om, _, _ = plate.family(7, 3, order=p)
         errs.append(np.max(np.abs(om / ref - 1)))
     errs = np.array(errs)
+    # The rounding floor of the shift-inverted solve, measured here rather than assumed: orders
+    # 12, 16 and 18 are converged far below it (spectral convergence), so their spread about
+    # order 14 is rounding alone. It grows with eps times the conditioning of the shear terms,
+    # ~ (b / h)^2: measured 1.5e-12..4.2e-12 at h = 12 mm and 3.2e-11..4.1e-10 at h = 0.01 b,
+    # 1 and 2 BLAS threads (a fixed 1e-10 floor failed on another CPU at 2.06e-10).
+    floor = max(np.max(np.abs(plate.family(7, 3, order=p)[0] / ref - 1)) for p in (12, 16, 18))
     # exponential (spectral) convergence: each +2 in order gains at least a factor 10 until the
-    # rounding floor (~1e-11 of the shift-inverted solve)
+    # rounding floor (x 2: the floor is three samples of the noise)
     for e0, e1 in zip(errs[:-1], errs[1:]):
-        assert e1 < max(0.1 * e0, 1e-10)
+        assert e1 < max(0.1 * e0, 2 * floor)
     assert errs[2] < 1e-7  # the default order 8
-    # the error estimate of the modes (order 6 -> 8) bounds the order-8 error
+    # the error estimate of the modes (order 6 -> 8) bounds the order-8 error, up to the floor
     m = plate.modes(range(3), 7).select(np.abs(plate.modes(range(3), 7).l) == 7)
-    assert np.all(m.error_estimate[m.l > 0] >= np.abs(m.omega[m.l > 0] / ref - 1) - 1e-11)
+    assert np.all(m.error_estimate[m.l > 0] >= np.abs(m.omega[m.l > 0] / ref - 1) - 2 * floor)
 
 
 def _mass_gram(modes, fields, densities, nt=48):
