@@ -11,7 +11,13 @@ pythonfmu 0.7.0 wrote:
 * ``ModelStructure``: ``Outputs`` with ``dependencies=""`` (no direct feed-through: outputs are
   recomputed in fmi2DoStep) and ``InitialUnknowns`` listing every output, depending on every
   input and parameter (pythonfmu writes no InitialUnknowns, which fmpy's validation reports);
-* start values written with ``repr`` (shortest round-trip) instead of pythonfmu's ``%.16g``.
+* start values written with ``repr`` (shortest round-trip) instead of pythonfmu's ``%.16g``;
+* ``min`` / ``max`` on every input: mu and Omega within the ranges ``squeal.config`` accepts for
+  ``[analysis] friction_coefficient`` and ``disc_speeds``, every stiffness in [0, k_max] with
+  k_max from the conditioning of the frozen model (:func:`conditioning_limits`).
+
+It also patches pythonfmu's Linux binary (:func:`patch_exit_crash`): its exit-time destructor
+releases the interpreter state a second time, which aborted every C or ctypes host at exit.
 
 Variables are registered with explicit getters and setters and ``nested=False``, so names like
 ``mode[1].sigma`` are plain names for pythonfmu instead of attribute paths.
@@ -34,12 +40,23 @@ from pathlib import Path
 
 import numpy as np
 
+import scipy.linalg
+
 from squeal.checks import finite as _finite
+from squeal.config import SCHEMA as _SCHEMA
 from squeal.errors import ParameterError, SquealError
 from squeal.fmu_export import DampingTerms, freeze
 from squeal.parametric import ParametricSystem
 
-__all__ = ["UNITS", "build_fmu", "fix_model_description", "fix_model_description3", "interface", "interface3"]
+from . import slave_core as _core
+
+__all__ = ["UNITS", "build_fmu", "conditioning_limits", "fix_model_description", "fix_model_description3", "interface",
+           "interface3", "patch_exit_crash"]
+
+#: The ranges of the inputs mu and Omega (rad/s): those of ``[analysis] friction_coefficient`` and
+#: ``disc_speeds`` in squeal.config, so an FMU accepts every operating point a configuration may name.
+MU_RANGE = (_SCHEMA["analysis"]["friction_coefficient"].low, _SCHEMA["analysis"]["friction_coefficient"].high)
+OMEGA_RANGE = (_SCHEMA["analysis"]["disc_speeds"].low, _SCHEMA["analysis"]["disc_speeds"].high)
 
 #: The slave scripts (FMI 2.0 with pythonfmu, FMI 3.0 with pythonfmu3) and the computation they share.
 SLAVE_SOURCE = Path(__file__).with_name("slave.py")
@@ -63,7 +80,7 @@ UNITS = {
 _UNIT_ALIASES = {"N m/rad": "N.m/rad", "Nm/rad": "N.m/rad", "N*m/rad": "N.m/rad", "": "1", "-": "1"}
 _RESERVED = {"mu", "omega", "disc_damping_ratio", "stationary_damping_ratio", "band_low", "band_high",
              "n_unstable", "n_modes", "max_noise_index", "max_sigma", "dominant_frequency", "mode", "solves",
-             "time", "sigma", "frequency", "noise_index"}  # the last four: FMI 3.0 names
+             "time", "sigma", "frequency", "noise_index", "status", "refused_input"}  # time .. noise_index: FMI 3.0
 _IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
@@ -76,24 +93,78 @@ def _unit(name: str) -> str:
 
 
 def _var(name, role, causality, variability, description, *, start=None, unit=None, display=None,
-         check=(None, None), initial=None, type_="Real", minimum=None, maximum=None):
+         check=(None, None), initial=None, type_="Real", minimum=None, maximum=None, max_reason=None):
     return {"name": name, "role": list(role), "causality": causality, "variability": variability,
             "initial": initial, "description": description, "start": start, "unit": unit, "displayUnit": display,
-            "check": list(check), "type": type_, "min": minimum, "max": maximum}
+            "check": list(check), "type": type_, "min": minimum, "max": maximum, "max_reason": max_reason}
+
+
+def _floor2(x: float) -> float:
+    """*x* rounded down to two significant digits (a declared bound that never exceeds the computed one)."""
+    e = math.floor(math.log10(x)) - 1
+    return math.floor(x / 10.0**e) * 10.0**e
+
+
+def conditioning_limits(arrays: Mapping[str, np.ndarray], springs, mu: float, omega: float, band_hz) -> dict:
+    """{spring: k_max}: the largest value of each stiffness (the others at their start values) at
+    which the in-band eigenvalues are still decided by the model rather than by rounding.
+
+    The FMU refuses a point whose :func:`fmu.slave_core.rounding_estimate`, about
+    ``eps/2 rho_K (|lambda|_max / |lambda|_ref)^2``, exceeds ``ROUNDING_TOL`` (= the 1e-9 |lambda| at
+    which the outputs call a mode unstable). A stiffness k_j adds ``k_j M^-1 B_j`` to ``M^-1 K``
+    (B_j: its K terms per unit k_j), so ``|lambda|_max^2`` grows by about ``(k_j - k_j0) r_j`` with
+    r_j the spectral radius of ``M^-1 B_j``; with rho_K -> 1 (one term dominates) the limit is
+
+        k_max = k_j0 + (2 ROUNDING_TOL / eps |lambda|_ref^2 - |lambda|_max0^2) / r_j,
+
+    rounded down to two digits (None when B_j does not stiffen the model). Raises
+    ParameterError when the start point itself is ill-conditioned.
+    """
+    terms = {x: _core.Terms(arrays, x) for x in ("M", "C", "K")}
+    names = [s for s, _ in springs]
+    values = [float(k) for _, k in springs]
+    n = int(np.shape(arrays["M0"])[0]) if int(arrays["M_count"]) else 0
+    mu_signed = (-1.0 if omega < 0 else 1.0) * mu
+    scale = {1: 0.0, 2: 0.0}  # at the built damping ratios
+    with np.errstate(all="ignore"):
+        M, C, K, sums, _ = _core.assemble(terms, n, mu_signed, omega, values, scale)
+        lam, lam_max = _core.solve(M, C, K)
+    estimate = _core.conditioning(M, C, K, sums, lam, lam_max, band_hz)
+    if not estimate <= _core.ROUNDING_TOL:
+        raise ParameterError(f"the frozen model is ill-conditioned at its start values (mu = {mu}, omega = {omega}): "
+                             f"the rounding error of its in-band eigenvalues is estimated at {estimate:.3g} |lambda|, "
+                             f"above {_core.ROUNDING_TOL:g}; the FMU would refuse every step")
+    lam_ref = _core.reference_magnitude(lam, band_hz)
+    room = 2.0 * _core.ROUNDING_TOL / _core.EPS * lam_ref**2 - lam_max**2
+    lu = scipy.linalg.lu_factor(M, check_finite=False)
+    unit = terms["K"].weights(mu_signed, omega, [1.0] * len(names), scale)
+    out = {}
+    for j, name in enumerate(names):
+        B = sum((w * A for A, w, jj in zip(terms["K"].matrices, unit, terms["K"].spring) if jj == j), np.zeros((n, n)))
+        r = float(np.abs(scipy.linalg.eigvals(scipy.linalg.lu_solve(lu, B, check_finite=False))).max()) if n else 0.0
+        out[name] = _floor2(values[j] + room / r) if r > 0 and math.isfinite(r) else None
+        if out[name] is not None and out[name] < values[j]:
+            out[name] = values[j]
+    return out
 
 
 def interface(system: ParametricSystem, *, n_outputs: int, band_hz, disc_ratio: float | None,
               stationary_ratio: float | None, spring_units: Mapping[str, str], spring_descriptions: Mapping[str, str],
-              mu: float, omega: float) -> list[dict]:
-    """The variables of the FMU, in value-reference order (inputs, parameters, outputs)."""
+              mu: float, omega: float, limits: Mapping[str, float | None] | None = None) -> list[dict]:
+    """The variables of the FMU, in value-reference order (inputs, parameters, outputs).
+
+    *limits*: the largest value of each spring (:func:`conditioning_limits`; None: unbounded).
+    """
+    limits = dict(limits or {})
     swap = "modes are ranked anew at every step, so they swap places (and this jumps) when their noise indices cross"
+    (mu_lo, mu_hi), (om_lo, om_hi) = MU_RANGE, OMEGA_RANGE
     v = [
         _var("mu", ("input", "mu"), "input", "continuous",
-             "friction coefficient mu (>= 0); the friction terms are weighted by d mu with d = sign(omega)",
-             start=mu, unit="1", check=(0.0, None), minimum=0.0),
+             f"friction coefficient mu (in [{mu_lo:g}, {mu_hi:g}]); the friction terms are weighted by d mu with "
+             "d = sign(omega)", start=mu, unit="1", check=MU_RANGE, minimum=mu_lo, maximum=mu_hi),
         _var("omega", ("input", "omega"), "input", "continuous",
-             "disc speed Omega (rad/s); its sign sets the sliding direction d = sign(Omega)",
-             start=omega, unit="rad/s", display="rpm"),
+             f"disc speed Omega (rad/s, in [{om_lo:g}, {om_hi:g}]); its sign sets the sliding direction d = sign(Omega)",
+             start=omega, unit="rad/s", display="rpm", check=OMEGA_RANGE, minimum=om_lo, maximum=om_hi),
     ]
     for name, value in system.springs:
         if name in _RESERVED:
@@ -110,8 +181,11 @@ def interface(system: ParametricSystem, *, n_outputs: int, band_hz, disc_ratio: 
             unit = _unit(spring_units.get(name, "N/m"))
             desc = spring_descriptions.get(name) or f"interface stiffness '{name}'"
             desc = f"interface stiffness ({unit}, >= 0): {desc}"
+        k_max = limits.get(name)
+        if k_max is not None:
+            desc += f"; <= {k_max:g}: above, rounding decides the in-band eigenvalues (refused as ill-conditioned)"
         v.append(_var(name, ("spring", name), "input", "continuous", desc, start=value, unit=unit,
-                      check=(0.0, None), minimum=0.0))
+                      check=(0.0, k_max), minimum=0.0, maximum=k_max, max_reason="conditioning"))
     if disc_ratio is not None:
         v.append(_var("disc_damping_ratio", ("parameter", "disc_damping_ratio"), "parameter", "fixed",
                       "modal damping ratio xi of every disc mode (2 xi omega_m in C, 2 i xi omega_m l Omega in K); "
@@ -142,6 +216,13 @@ def interface(system: ParametricSystem, *, n_outputs: int, band_hz, disc_ratio: 
         out("dominant_frequency", ("summary", "dominant_frequency"), "output", "discrete",
             "frequency of the unstable mode with the largest noise index (Hz; 0 if no mode is unstable); " + swap,
             unit="Hz"),
+        out("status", ("summary", "status"), "output", "discrete",
+            "0 ok; why the outputs are NaN: " + ", ".join(f"{k} {name.lower().replace('_', ' ')}"
+                                                          for k, name in _core.STATUS.items() if k)
+            + " (fmu/README.md)", type_="Integer"),
+        out("refused_input", ("summary", "refused_input"), "output", "discrete",
+            "valueReference of the refused input or parameter (of the one that dominates an ill-conditioned "
+            "point); -1 if none", type_="Integer"),
     ]
     for i in range(1, n_outputs + 1):
         rank = (f"; mode[{i}] is the {i}. mode of the band by noise index (descending), then frequency; modes "
@@ -341,9 +422,11 @@ def build_fmu(system: ParametricSystem, path, *, n_outputs: int = 20, band_hz=(0
     if not 0.0 <= lo <= hi:
         raise ParameterError(f"band_hz must satisfy 0 <= low <= high but found {tuple(band_hz)}")
     mu = _finite("mu", mu)
-    if mu < 0:
-        raise ParameterError(f"mu must be >= 0 but found {mu}")
+    if not MU_RANGE[0] <= mu <= MU_RANGE[1]:
+        raise ParameterError(f"mu must lie in [{MU_RANGE[0]}, {MU_RANGE[1]}] but found {mu}")
     omega = _finite("omega", omega)
+    if not OMEGA_RANGE[0] <= omega <= OMEGA_RANGE[1]:
+        raise ParameterError(f"omega must lie in [{OMEGA_RANGE[0]}, {OMEGA_RANGE[1]}] rad/s but found {omega}")
     name = _model_identifier(model_name)
     path = Path(path)
     if path.suffix != ".fmu":
@@ -360,11 +443,12 @@ def build_fmu(system: ParametricSystem, path, *, n_outputs: int = 20, band_hz=(0
         need = "pythonfmu3==0.3.4" if fmi_version == 3 else "pythonfmu==0.7.0"
         raise SquealError(f"building an FMI {fmi_version}.0 FMU needs {need} (pip install {need})") from None
     arrays = freeze(system, disc_damping=disc_damping, stationary_damping=stationary_damping)
+    limits = conditioning_limits(arrays, system.springs, mu, omega, (lo, hi))
     variables = interface(system, n_outputs=n_outputs, band_hz=(lo, hi),
                           disc_ratio=None if disc_damping is None else disc_damping.ratio,
                           stationary_ratio=None if stationary_damping is None else stationary_damping.ratio,
                           spring_units=dict(spring_units or {}), spring_descriptions=dict(spring_descriptions or {}),
-                          mu=mu, omega=omega)
+                          mu=mu, omega=omega, limits=limits)
     if fmi_version == 3:
         variables = interface3(variables)
     npz = io.BytesIO()
@@ -419,14 +503,64 @@ def build_fmu(system: ParametricSystem, path, *, n_outputs: int = 20, band_hz=(0
     return path
 
 
+#: The symbol of pythonfmu's (and pythonfmu3's) exit-time release of the interpreter state.
+_EXIT_SYMBOL = b"finalizePythonInterpreter"
+_ENDBR64 = b"\xf3\x0f\x1e\xfa"
+
+
+def patch_exit_crash(so: bytes) -> bytes:
+    """pythonfmu's Linux binary with ``finalizePythonInterpreter`` made a no-op (*so* unchanged if
+    it has no such exported function).
+
+    pythonfmu 0.7.0 (and pythonfmu3 0.3.4) keep the interpreter state in a static
+    ``std::shared_ptr<PyState> pyState``, and also reset it in ``__attribute__((destructor))
+    onLibraryUnload -> finalizePythonInterpreter() { pyState = nullptr; }``. At ``exit()`` without
+    ``dlclose`` the C++ static destructor (an ``atexit`` handler) runs first and frees the PyState;
+    then ``_dl_fini`` calls the ELF destructor, whose ``pyState = nullptr`` releases the freed
+    control block again: a double free that glibc reports at the next ``free`` ("free(): corrupted
+    unsorted chunks", in scipy's libgfortran ``close_units``; found with valgrind: "Invalid read ...
+    in finalizePythonInterpreter, block free'd by __run_exit_handlers"). The static destructor alone
+    does all the work (~PyState finalises the interpreter the FMU started, or nothing in a Python
+    host), on ``dlclose`` as at exit, so returning at once from the ELF destructor is safe. The
+    first instruction after an ``endbr64`` landing pad becomes ``ret``.
+    """
+    import struct
+
+    data = bytearray(so)
+    if data[:4] != b"\x7fELF" or data[4] != 2 or data[5] != 1:  # 64-bit little-endian ELF only
+        return so
+    e_phoff, e_shoff = struct.unpack_from("<QQ", data, 0x20)
+    e_phentsize, e_phnum, e_shentsize, e_shnum = struct.unpack_from("<HHHH", data, 0x36)
+    sections = [struct.unpack_from("<IIQQQQIIQQ", data, e_shoff + i * e_shentsize) for i in range(e_shnum)]
+    for _, sh_type, _, _, offset, size, link, _, _, entsize in sections:
+        if sh_type != 11 or entsize != 24:  # SHT_DYNSYM
+            continue
+        strings = sections[link][4]
+        for k in range(size // 24):
+            name, info, _, shndx, value, _ = struct.unpack_from("<IBBHQQ", data, offset + 24 * k)
+            start = strings + name
+            if info & 0xF != 2 or shndx == 0 or data[start:data.index(b"\0", start)] != _EXIT_SYMBOL:  # STT_FUNC
+                continue
+            for i in range(e_phnum):
+                p_type, _, p_offset, p_vaddr, _, p_filesz = struct.unpack_from("<IIQQQQ", data, e_phoff + i * e_phentsize)
+                if p_type == 1 and p_vaddr <= value < p_vaddr + p_filesz:  # PT_LOAD
+                    at = value - p_vaddr + p_offset
+                    at += len(_ENDBR64) if data[at:at + 4] == _ENDBR64 else 0
+                    data[at] = 0xC3  # ret
+                    return bytes(data)
+    return so
+
+
 def _rewrite(raw: Path, dest: Path, variables: list[dict], fix) -> None:
-    """Copy the FMU with the fixed modelDescription.xml, compressed, atomically."""
+    """Copy the FMU with the fixed modelDescription.xml and patched Linux binaries, compressed, atomically."""
     tmp = dest.with_name(dest.name + ".part")
     with zipfile.ZipFile(raw) as zin, zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zout:
         for item in zin.infolist():
             data = zin.read(item.filename)
             if item.filename == "modelDescription.xml":
                 data = fix(data, variables)
+            elif item.filename.startswith("binaries/") and "linux" in item.filename and item.filename.endswith(".so"):
+                data = patch_exit_crash(data)
             if "__pycache__" in item.filename:
                 continue
             zout.writestr(item.filename, data)

@@ -17,8 +17,15 @@ is no path from Python to fmi2Error: a refused value (NaN, infinity, mu < 0, a n
 stiffness, a ratio outside [0, 1], a fixed parameter changed after initialisation, an unknown
 value reference) is logged with status fmi2Error and *not* taken; until that variable gets a
 valid value every output is NaN and fmi2DoStep returns fmi2Discard, with the reason in the log.
-A failed solve (a singular mass matrix, an overflow) is handled the same way until an input
-changes.
+A failed solve (a singular mass matrix, an overflow) or an ill-conditioned point is handled the
+same way until an input changes; a step size <= 0 or not finite, or a current time that runs
+backwards, makes that fmi2DoStep return fmi2Discard. The Integer outputs ``status`` and
+``refused_input`` say why without logging (see fmu/README.md for the codes and the FMI status
+of every case).
+
+pythonfmu 0.7.0's ``findClass`` re-executes this file with the module's ``__dict__`` as globals
+and then ``Py_DECREF``s that dict, a reference it only borrowed (``PyModule_GetDict``): one
+reference too few per fmi2Instantiate. The statement at the end of this file gives it back.
 """
 
 import importlib
@@ -62,6 +69,8 @@ class SquealBrakeSlave(Fmi2Slave):
         self._model = core.BrakeModel(here, spec, lambda message: self.log(message, Fmi2Status.error))
         for v in spec["variables"]:
             self._register(v)
+        self._model.value_refs = {v["role"][1]: var.value_reference for v, var in zip(spec["variables"], self.vars.values())
+                                  if v["causality"] in ("input", "parameter")}
 
     def _register(self, v):
         m = self._model
@@ -87,10 +96,13 @@ class SquealBrakeSlave(Fmi2Slave):
             return fn(*args)
         except Exception as exc:  # noqa: BLE001 - see the module docstring
             self.log(f"internal error in {what}: {type(exc).__name__}: {exc}", Fmi2Status.error)
-            self._model.set_nan()
+            self._model.internal_error(f"internal error in {what}: {type(exc).__name__}: {exc}")
             return None
 
     # -- FMI ---------------------------------------------------------------------------------
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self._guard("setup_experiment", self._model.setup_experiment, start_time)
+
     def enter_initialization_mode(self):
         self._guard("enter_initialization_mode", self._model.enter_initialization_mode)
 
@@ -98,7 +110,7 @@ class SquealBrakeSlave(Fmi2Slave):
         self._guard("exit_initialization_mode", self._model.exit_initialization_mode)
 
     def do_step(self, current_time, step_size):
-        return bool(self._guard("do_step", self._model.step))
+        return bool(self._guard("do_step", self._model.step, current_time, step_size))
 
     def set_real(self, vrs, values):
         for vr, x in zip(vrs, values):
@@ -146,3 +158,12 @@ class SquealBrakeSlave(Fmi2Slave):
     def get_string(self, vrs):
         self.log("the FMU has no String variables: empty strings returned", Fmi2Status.error)
         return ["" for _ in vrs]
+
+
+if locals() is not globals():  # pythonfmu's findClass runs this file again, with its own locals: see above
+    try:
+        import ctypes as _ctypes
+
+        _ctypes.pythonapi.Py_IncRef(_ctypes.py_object(globals()))
+    except Exception:  # noqa: BLE001 - without ctypes the dict keeps pythonfmu's count (as before)
+        pass

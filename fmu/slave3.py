@@ -10,7 +10,9 @@ Errors: setters never raise (pythonfmu3's C++ layer, like pythonfmu's, reports a
 as fmi3Fatal and releases the instance's Python objects while still using them). A refused
 value is logged with status fmi3Error and not taken; until the variable gets a valid value the
 outputs are NaN and fmi3DoStep returns **fmi3Error** (pythonfmu3 passes the status of a
-``Fmi3StepResult``, which pythonfmu 0.7.0 for FMI 2.0 cannot).
+``Fmi3StepResult``, which pythonfmu 0.7.0 for FMI 2.0 cannot). A failed or ill-conditioned solve,
+a step size <= 0 or not finite and a current time that runs backwards give fmi3Error too; the
+outputs ``status`` and ``refused_input`` say why (fmu/README.md).
 """
 
 import importlib
@@ -53,6 +55,8 @@ class SquealBrakeSlave3(Fmi3Slave):
         self._model = core.BrakeModel(here, spec, lambda message: self.log(message, Fmi3Status.error))
         for v in spec["variables"]:
             self._register(v)
+        self._model.value_refs = {v["role"][1]: var.value_reference for v, var in zip(spec["variables"], self.vars.values())
+                                  if v["causality"] in ("input", "parameter")}
 
     def _register(self, v):
         m = self._model
@@ -82,10 +86,13 @@ class SquealBrakeSlave3(Fmi3Slave):
             return fn(*args)
         except Exception as exc:  # noqa: BLE001 - see the module docstring
             self.log(f"internal error in {what}: {type(exc).__name__}: {exc}", Fmi3Status.error)
-            self._model.set_nan()
+            self._model.internal_error(f"internal error in {what}: {type(exc).__name__}: {exc}")
             return None
 
     # -- FMI ---------------------------------------------------------------------------------
+    def setup_experiment(self, start_time):
+        self._guard("setup_experiment", self._model.setup_experiment, start_time)
+
     def enter_initialization_mode(self):
         self._guard("enter_initialization_mode", self._model.enter_initialization_mode)
 
@@ -93,7 +100,7 @@ class SquealBrakeSlave3(Fmi3Slave):
         self._guard("exit_initialization_mode", self._model.exit_initialization_mode)
 
     def do_step(self, current_time, step_size):
-        ok = bool(self._guard("do_step", self._model.step))
+        ok = bool(self._guard("do_step", self._model.step, current_time, step_size))
         if ok:
             self._time = current_time + step_size
             return Fmi3StepResult()

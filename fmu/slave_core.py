@@ -19,7 +19,16 @@ eigenproblem of :func:`squeal.eigen.solve_standard` and keeps one of each conjug
 
 Errors never raise (see the slave scripts: an exception would reach pythonfmu's C++ layer): a
 refused value is logged and not taken, and until that variable gets a valid value every output
-is NaN and the next step is refused; a failed solve likewise until an input changes.
+is NaN and the next step is refused; a failed solve likewise until an input changes. The Integer
+outputs ``status`` (one of :data:`STATUS`) and ``refused_input`` (the valueReference of the
+refused variable, -1 for none) tell a host why without logging.
+
+Conditioning. A point whose in-band eigenvalues are decided by rounding is refused (status
+``ILL_CONDITIONED``), see :func:`rounding_estimate`: the first-order relative error of the
+in-band eigenvalues from rounding M, C and K once, ``eps/2 (rho_M + ... + rho_K (|lambda|_max /
+|lambda|_ref)^2)``, must not exceed :data:`ROUNDING_TOL` = :data:`UNSTABLE_TOL`, the resolution
+at which the outputs classify a mode as unstable (sigma > 1e-9 |lambda|): beyond it n_unstable,
+the ranking and dominant_frequency are decided by rounding, not by the model.
 """
 
 import json
@@ -35,7 +44,26 @@ UNSTABLE_TOL = 1e-9
 #: Kept: omega > KEEP_TOL |lambda| (squeal.eigen.spectrum).
 KEEP_TOL = 1e-12
 MODE_FIELDS = ("sigma", "frequency", "noise_index")
-INTEGER_OUTPUTS = ("n_unstable", "n_modes")
+INTEGER_OUTPUTS = ("n_unstable", "n_modes", "status", "refused_input")
+
+#: The values of the Integer output ``status`` (documented in fmu/README.md).
+STATUS = {
+    0: "OK",
+    1: "OUT_OF_RANGE",  # an input or parameter outside its [min, max] (or band_low > band_high)
+    2: "NOT_FINITE",  # NaN or +-inf (or not a number at all)
+    3: "EIGEN_SOLVE_FAILED",  # singular mass matrix, overflow, non-finite eigenvalues
+    4: "ILL_CONDITIONED",  # rounding decides the in-band eigenvalues (a stiffness above its max, or the point)
+    5: "BAD_STEP",  # fmi2DoStep / fmi3DoStep with a step size <= 0 or not finite, or a time that runs backwards
+    6: "FIXED_PARAMETER",  # a fixed parameter changed after initialisation
+    7: "NOT_SETTABLE",  # a valueReference that is no settable Real (Float64) variable
+    8: "INTERNAL_ERROR",  # an unexpected exception inside the slave (caught, logged)
+}
+OK, OUT_OF_RANGE, NOT_FINITE, EIGEN_SOLVE_FAILED, ILL_CONDITIONED, BAD_STEP, FIXED_PARAMETER, NOT_SETTABLE, \
+    INTERNAL_ERROR = range(9)
+EPS = float(np.finfo(float).eps)
+#: The largest accepted rounding estimate of the in-band eigenvalues, relative to |lambda|: the
+#: resolution of the outputs' stability decision (sigma > UNSTABLE_TOL |lambda|).
+ROUNDING_TOL = UNSTABLE_TOL
 
 
 class Terms:
@@ -48,16 +76,26 @@ class Terms:
         self.omega = [int(p) for p in data[f"{name}_omega"]]
         self.spring = [int(j) for j in data[f"{name}_spring"]]
         self.group = [int(g) for g in data[f"{name}_group"]]
+        self.norms = [float(np.linalg.norm(A)) for A in self.matrices]  # Frobenius, for rounding_estimate
 
-    def total(self, n, mu_signed, omega, springs, scale):
-        """sum of w_t A_t, w_t = scale[group] * (d mu)^p * Omega^q * (k_j or 1), zero weights skipped."""
-        out = None
-        for A, p, q, j, g in zip(self.matrices, self.mu, self.omega, self.spring, self.group):
+    def weights(self, mu_signed, omega, springs, scale):
+        """w_t = scale[group] * (d mu)^p * Omega^q * (k_j or 1) of every term, in the stored order."""
+        out = []
+        for p, q, j, g in zip(self.mu, self.omega, self.spring, self.group):
             w = mu_signed**p * omega**q
             if j >= 0:
                 w *= springs[j]
             if g:
                 w = scale[g] * w
+            out.append(w)
+        return out
+
+    def total(self, n, mu_signed, omega, springs, scale, weights=None):
+        """sum of w_t A_t (see :meth:`weights`), zero weights skipped."""
+        out = None
+        if weights is None:
+            weights = self.weights(mu_signed, omega, springs, scale)
+        for A, w in zip(self.matrices, weights):
             if w == 0.0:
                 continue
             out = w * A if out is None else out + w * A
@@ -68,7 +106,7 @@ class Terms:
 
 
 def solve(M, C, K):
-    """Eigenvalues with omega > 0, ascending in omega.
+    """(eigenvalues with omega > 0 ascending in omega, the largest |lambda| of all 2n).
 
     The same companion matrix and the same LAPACK call (dgeev without eigenvectors) as
     ``squeal.eigen.spectrum(system, vectors=False)``, so the outputs equal the library's
@@ -90,16 +128,78 @@ def solve(M, C, K):
     lam = scipy.linalg.eigvals(A, check_finite=False, overwrite_a=True)
     if not np.all(np.isfinite(lam)):
         raise FloatingPointError("the eigenvalues are not finite")
+    lam_max = float(np.abs(lam).max()) if lam.size else 0.0
     keep = lam.imag > KEEP_TOL * np.maximum(np.abs(lam), 1e-300)
     lam = lam[keep]
-    return lam[np.argsort(lam.imag, kind="stable")]
+    return lam[np.argsort(lam.imag, kind="stable")], lam_max
+
+
+def in_band(lam, band):
+    f = lam.imag / (2 * np.pi)
+    return (f >= band[0]) & (f <= band[1])
+
+
+def reference_magnitude(lam, band):
+    """|lambda|_ref: the smallest in-band |lambda| (the least accurate in relative terms); without
+    in-band modes 2 pi band_low, or the smallest kept |lambda|; 0 if there is none."""
+    inband = in_band(lam, band)
+    if inband.any():
+        return float(np.abs(lam[inband]).min())
+    if band[0] > 0:
+        return 2 * np.pi * band[0]
+    return float(np.abs(lam).min()) if lam.size else 0.0
+
+
+def rounding_estimate(abs_sums, norms, lam_max, lam_ref):
+    """First-order relative error of an eigenvalue |lambda| = lam_ref from rounding M, C and K once.
+
+    *abs_sums* = {X: sum_t |w_t| ||X_t||_F}, *norms* = {X: ||X||_F} of the assembled matrices.
+    Rounding the assembled X perturbs it by about eps sum_t |w_t| |X_t| (every term's entries are
+    rounded where they are added, so cancellation counts: rho_X = sum |w_t| ||X_t|| / ||X|| >= 1).
+    For a lightly damped mode, d(lambda^2) / lambda^2 = x^T dK x / (lambda^2 x^T M x), and in the
+    M-metric ||K||_M = |lambda|_max^2 (the stiffest mode), so
+
+        |d lambda| / |lambda| ~ eps/2 (rho_M + s_C |lambda|_max^2 / |lambda| + rho_K (|lambda|_max / |lambda|)^2)
+
+    with s_C = sum |w_t| ||C_t|| / ||K|| (C in the M-metric of K). This is what LAPACK's backward
+    stable solve cannot recover: eigenvalues far below |lambda|_max lose (|lambda|_max/|lambda|)^2
+    of their relative accuracy already in the assembly.
+    """
+    if lam_ref <= 0.0:
+        return 0.0
+    rho = {}
+    for x in ("M", "K"):
+        rho[x] = abs_sums[x] / norms[x] if norms[x] > 0 else (0.0 if abs_sums[x] == 0 else math.inf)
+    if norms["K"] > 0:
+        damping = abs_sums["C"] / norms["K"] * lam_max**2 / lam_ref
+    else:
+        damping = abs_sums["C"] / norms["C"] * lam_max / lam_ref if norms["C"] > 0 else 0.0
+    return 0.5 * EPS * (rho["M"] + damping + rho["K"] * (lam_max / lam_ref) ** 2)
+
+
+def assemble(terms, n, mu_signed, omega, springs, scale):
+    """(M, C, K, {X: sum_t |w_t| ||X_t||_F}, {X: [|w_t| ||X_t||_F per term]}) of the *terms* (``Terms`` per name)."""
+    mats, sums, parts = [], {}, {}
+    for x in ("M", "C", "K"):
+        T = terms[x]
+        w = T.weights(mu_signed, omega, springs, scale)
+        mats.append(T.total(n, mu_signed, omega, springs, scale, weights=w))
+        parts[x] = [abs(wi) * nrm for wi, nrm in zip(w, T.norms)]
+        sums[x] = math.fsum(parts[x])
+    return (*mats, sums, parts)
+
+
+def conditioning(M, C, K, sums, lam, lam_max, band):
+    """:func:`rounding_estimate` of the assembled point (*sums* from :func:`assemble`, *lam* from :func:`solve`)."""
+    norms = {"M": float(np.linalg.norm(M)), "C": float(np.linalg.norm(C)), "K": float(np.linalg.norm(K))}
+    return rounding_estimate(sums, norms, lam_max, reference_magnitude(lam, band))
 
 
 def summarize(lam, band, n_outputs):
     """The output values from the kept eigenvalues (see the variable descriptions)."""
+    inband = in_band(lam, band)
+    lam = lam[inband]
     f = lam.imag / (2 * np.pi)
-    inband = (f >= band[0]) & (f <= band[1])
-    lam, f = lam[inband], f[inband]
     sigma = lam.real
     mag = np.abs(lam)
     alpha = np.divide(sigma, mag, out=np.zeros(lam.shape), where=mag > 0)
@@ -141,41 +241,53 @@ class BrakeModel:
         self.values = {"disc_damping_ratio": self.built_ratio[1], "stationary_damping_ratio": self.built_ratio[2]}
         self.checks = {}
         self.springs = list(spec["springs"])
+        self.value_refs = {}  # key -> valueReference, set by the slave after registering the variables
         for v in spec["variables"]:
             if v["causality"] in ("input", "parameter"):
                 key = v["role"][1]
                 self.values[key] = float(v["start"])
-                self.checks[key] = (v["check"][0], v["check"][1], v["causality"] == "parameter", v["name"])
+                high_code = ILL_CONDITIONED if v.get("max_reason") == "conditioning" else OUT_OF_RANGE
+                self.checks[key] = (v["check"][0], v["check"][1], v["causality"] == "parameter", v["name"], high_code)
         self.in_init = False
         self.initialized = False
         self.dirty = True
         self.out = None
+        self.good_out = None  # the outputs of the last successful solve (restored after a refused step)
         self.solves = 0
-        self.refused = {}  # key -> message, while a refused value holds the outputs at NaN
-        self.failed = None  # message of a failed solve at the current inputs
+        self.refused = {}  # key -> (status, message), while a refused value holds the outputs at NaN
+        self.failed = None  # (status, message, valueReference) of a failed solve at the current inputs
+        self.step_refused = None  # (status, message) of a refused fmi2DoStep arguments
+        self.t_end = None  # end of the last accepted step (or the start time)
+        self.steps = 0
 
     # -- inputs and parameters ---------------------------------------------------------------
-    def refuse(self, key, message):
+    def refuse(self, key, message, status=OUT_OF_RANGE):
         """Log *message* and hold the outputs at NaN until *key* gets a valid value."""
         self.log(message)
-        self.refused[key] = message
+        self.refused[key] = (status, message)
         self.set_nan()
 
     def set(self, key, value):
-        lo, hi, fixed, name = self.checks[key]
+        lo, hi, fixed, name, high_code = self.checks[key]
         try:
             x = float(value)
         except (TypeError, ValueError):
-            return self.refuse(key, f"{name} must be a number but found {value!r}: refused")
+            return self.refuse(key, f"{name} must be a number but found {value!r}: refused", NOT_FINITE)
         keep = f"refused; {name} keeps {self.values[key]!r} and the outputs are NaN until a valid value is set"
         if not math.isfinite(x):
-            return self.refuse(key, f"{name} must be finite but found {x}: {keep}")
+            return self.refuse(key, f"{name} must be finite but found {x}: {keep}", NOT_FINITE)
         if (lo is not None and x < lo) or (hi is not None and x > hi):
             rng = f"[{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}]"
-            return self.refuse(key, f"{name} must lie in {rng} but found {x}: {keep}")
+            why = ""
+            code = OUT_OF_RANGE
+            if hi is not None and x > hi and high_code == ILL_CONDITIONED:
+                code = ILL_CONDITIONED
+                why = (f" (above {hi} the in-band eigenvalues are decided by rounding: eps/2 (|lambda|_max / "
+                       f"|lambda|_min)^2 > {ROUNDING_TOL:g}, see fmu/README.md)")
+            return self.refuse(key, f"{name} must lie in {rng}{why} but found {x}: {keep}", code)
         if fixed and self.initialized and x != self.values[key]:
             return self.refuse(key, f"{name} is a fixed parameter and cannot change after initialisation "
-                                    f"(found {x}): {keep}; reset the FMU to change it")
+                                    f"(found {x}): {keep}; reset the FMU to change it", FIXED_PARAMETER)
         if key in ("band_low", "band_high") and "band" in self.refused:
             del self.refused["band"]
             self.dirty = True
@@ -189,10 +301,29 @@ class BrakeModel:
     def get(self, key):
         return self.values[key]
 
+    # -- status ------------------------------------------------------------------------------
+    def _refusal(self):
+        """(status, valueReference) of the first reason the outputs are NaN, (0, -1) if none."""
+        for key, (status, _) in self.refused.items():
+            ref = "band_low" if key == "band" else key
+            return status, self.value_refs.get(ref, int(key[2:]) if key.startswith("vr") else -1)
+        if self.failed:
+            return self.failed[0], self.failed[2]
+        if self.step_refused:
+            return self.step_refused[0], -1
+        return OK, -1
+
+    def internal_error(self, message):
+        """An exception caught by the slave: outputs NaN, status INTERNAL_ERROR until an input changes."""
+        self.failed = (INTERNAL_ERROR, message, -1)
+        self.dirty = False
+        self.set_nan()
+
     # -- outputs -----------------------------------------------------------------------------
     def set_nan(self):
         nan = float("nan")
-        self.out = {"n_modes": 0, "n_unstable": 0, "max_noise_index": nan, "max_sigma": nan,
+        # Integers cannot be NaN: -1 (no count) so that a refusal never reads as "no squeal"
+        self.out = {"n_modes": -1, "n_unstable": -1, "max_noise_index": nan, "max_sigma": nan,
                     "dominant_frequency": nan, "modes": np.full((self.n_outputs, 3), nan)}
 
     def _ensure(self):
@@ -201,6 +332,8 @@ class BrakeModel:
 
     def output(self, key):
         self._ensure()
+        if key in ("status", "refused_input"):
+            return self._refusal()[0 if key == "status" else 1]
         if self.out is None:
             return 0 if key in INTEGER_OUTPUTS else 0.0
         return self.out[key]
@@ -216,6 +349,27 @@ class BrakeModel:
         return [float(x) for x in self.out["modes"][:, MODE_FIELDS.index(field)]]
 
     # -- the computation ---------------------------------------------------------------------
+    def assemble(self):
+        """:func:`assemble` at the current values."""
+        v = self.values
+        mu, omega = v["mu"], v["omega"]
+        mu_signed = (-1.0 if omega < 0 else 1.0) * mu
+        springs = [v[s] for s in self.springs]
+        scale = {1: v["disc_damping_ratio"] - self.built_ratio[1], 2: v["stationary_damping_ratio"] - self.built_ratio[2]}
+        return assemble(self.terms, self.n, mu_signed, omega, springs, scale)
+
+    def _dominant_input(self, parts):
+        """(valueReference, name) of the input whose K terms weigh most (-1, 'the frozen terms' if none)."""
+        T = self.terms["K"]
+        by = {}
+        for part, p, q, j in zip(parts["K"], T.mu, T.omega, T.spring):
+            key = self.springs[j] if j >= 0 else ("omega" if q else ("mu" if p else None))
+            by[key] = by.get(key, 0.0) + part
+        key = max(by, key=by.get)
+        if key is None:
+            return -1, "the frozen terms"
+        return self.value_refs.get(key, -1), f"{key} = {self.values[key]!r}"
+
     def compute(self):
         """Solve at the current inputs; True on success. Never raises."""
         self.dirty = False
@@ -228,23 +382,38 @@ class BrakeModel:
             self.set_nan()
             return False
         mu, omega = v["mu"], v["omega"]
-        mu_signed = (-1.0 if omega < 0 else 1.0) * mu
-        springs = [v[s] for s in self.springs]
-        scale = {1: v["disc_damping_ratio"] - self.built_ratio[1], 2: v["stationary_damping_ratio"] - self.built_ratio[2]}
         self.solves += 1
         try:
             with np.errstate(all="ignore"):
-                M, C, K = (self.terms[x].total(self.n, mu_signed, omega, springs, scale) for x in ("M", "C", "K"))
-                lam = solve(M, C, K)
+                M, C, K, sums, parts = self.assemble()
+                lam, lam_max = solve(M, C, K)
+                estimate = conditioning(M, C, K, sums, lam, lam_max, (lo, hi))
+            if not estimate <= ROUNDING_TOL:
+                vr, what = self._dominant_input(parts)
+                self.failed = (ILL_CONDITIONED,
+                               f"ill-conditioned at mu = {mu}, omega = {omega} rad/s: the rounding error of the "
+                               f"in-band eigenvalues is estimated at {estimate:.3g} |lambda| (|lambda|_max = "
+                               f"{lam_max:.4g} 1/s), above the {ROUNDING_TOL:g} |lambda| at which the outputs "
+                               f"decide stability; the stiffest terms come from {what}; the outputs are NaN until "
+                               "an input changes", vr)
+                self.log(self.failed[1])
+                self.set_nan()
+                return False
             self.out = summarize(lam, (lo, hi), self.n_outputs)
+            self.good_out = self.out
             self.failed = None
             return True
         except Exception as exc:  # noqa: BLE001 - an exception must not reach pythonfmu
-            self.failed = (f"eigen solve failed at mu = {mu}, omega = {omega} rad/s: {type(exc).__name__}: {exc}; "
-                           "the outputs are NaN until an input changes")
-            self.log(self.failed)
+            self.failed = (EIGEN_SOLVE_FAILED,
+                           f"eigen solve failed at mu = {mu}, omega = {omega} rad/s: {type(exc).__name__}: {exc}; "
+                           "the outputs are NaN until an input changes", -1)
+            self.log(self.failed[1])
             self.set_nan()
             return False
+
+    def setup_experiment(self, start_time):
+        t = float(start_time)
+        self.t_end = t if math.isfinite(t) else None
 
     def enter_initialization_mode(self):
         self.in_init = True
@@ -255,14 +424,51 @@ class BrakeModel:
         self.in_init = False
         self.initialized = True
 
-    def step(self):
+    def check_step(self, current_time, step_size):
+        """The reason to refuse fmi2DoStep(current_time, step_size), or None.
+
+        A host that sums its steps rounds once per step (at most eps |t| each), so its current
+        time may lie up to (steps + 1) eps |t| before our end of the last step; earlier is a
+        step back in time. (A stateless model could answer a step forward in time of any size.)
+        """
+        t, h = float(current_time), float(step_size)
+        if not math.isfinite(h) or h <= 0.0:
+            return f"step refused: the step size must be finite and > 0 but found {h} (at t = {t})"
+        if not math.isfinite(t):
+            return f"step refused: the current time must be finite but found {t}"
+        if self.t_end is not None:
+            tol = (self.steps + 1) * EPS * max(abs(self.t_end), abs(t))
+            if t < self.t_end - tol:
+                return (f"step refused: time runs backwards (current time {t!r} before the end of the last "
+                        f"step {self.t_end!r}); reset the FMU to start again")
+        return None
+
+    def step(self, current_time=None, step_size=None):
         """Recompute if an input changed; False when the step must be refused (with the reason logged)."""
+        if step_size is not None:
+            reason = self.check_step(current_time, step_size)
+            if reason:
+                self.step_refused = (BAD_STEP, reason)
+                self.log(reason)
+                self.set_nan()
+                return False
+            if self.step_refused:
+                self.step_refused = None
+                if not self.dirty and not self.refused and not self.failed:
+                    self.out = self.good_out
+        ok = self._step()
+        if ok and step_size is not None:
+            self.t_end = float(current_time) + float(step_size)
+            self.steps += 1
+        return ok
+
+    def _step(self):
         if self.dirty:
             return self.compute()
         if self.refused:
-            self.log("step refused: refused input(s): " + "; ".join(self.refused.values()))
+            self.log("step refused: refused input(s): " + "; ".join(m for _, m in self.refused.values()))
             return False
         if self.failed:
-            self.log(self.failed)
+            self.log(self.failed[1])
             return False
         return self.out is not None

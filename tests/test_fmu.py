@@ -8,6 +8,7 @@ import subprocess
 import sys
 import zipfile
 from ctypes import byref
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -203,7 +204,8 @@ def test_variables_units_and_structure(built):
     assert units["rad/s"].displayUnits[0].factor == pytest.approx(60 / (2 * math.pi))
     assert units["N/m"].baseUnit.kg == 1 and units["N/m"].baseUnit.s == -2
     outputs = [x for x in md.modelVariables if x.causality == "output"]
-    assert len(outputs) == 5 + 3 * N_OUT
+    assert len(outputs) == 7 + 3 * N_OUT  # 5 summaries, status, refused_input, 3 per ranked mode
+    assert v["status"].type == "Integer" and v["refused_input"].type == "Integer"
     assert [u.variable for u in md.outputs] == outputs
     assert all(u.dependencies == [] for u in md.outputs)  # no direct feed-through
     knowns = [x for x in md.modelVariables if x.causality in ("input", "parameter")]
@@ -381,31 +383,35 @@ def test_reset_and_reinitialise(built):
 
 # -- bad inputs ---------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("name,value,words", [
-    ("mu", -0.1, "mu must lie in [0.0, inf] but found -0.1"),
-    ("mu", float("nan"), "mu must be finite but found nan"),
-    ("omega", float("inf"), "omega must be finite but found inf"),
-    ("fluid", -1.0, "fluid must lie in [0.0, inf] but found -1.0"),
+@pytest.mark.parametrize("name,value,words,status", [
+    ("mu", -0.1, r"mu must lie in \[0.0, 10.0\] but found -0.1", 1),
+    ("mu", float("nan"), "mu must be finite but found nan", 2),
+    ("omega", float("inf"), "omega must be finite but found inf", 2),
+    ("fluid", -1.0, r"fluid must lie in \[0.0, [0-9.e+]+\] but found -1.0", 1),
 ])
-def test_bad_inputs_are_refused_with_an_error_status_and_a_message(built, name, value, words):
+def test_bad_inputs_are_refused_with_an_error_status_and_a_message(built, name, value, words, status):
     system = built["toy_system"]
     inst = Instance(built["toy"], "bad", extract(str(built["toy"])))
     try:
         inst.init(mu=0.5, omega=10.0)
         before = inst.get(name)[name]
         inst.set(**{name: value})  # pythonfmu 0.7.0 cannot return fmi2Error from fmi2SetReal: logged, not taken
-        assert any(s == 3 and words in m for s, _, m in inst.log.messages), inst.log.text()
+        assert any(s == 3 and re.search(words, m) for s, _, m in inst.log.messages), inst.log.text()
         assert inst.get(name)[name] == before
+        # the refusal is visible without the log: status (1 out of range, 2 not finite) and the variable
+        assert inst.get("status", "refused_input") == {"status": status,
+                                                       "refused_input": inst.vars[name].valueReference}
         with pytest.raises(FMICallException) as err:  # the next step is refused ...
             inst.fmu.doStep(0.0, 0.1)
         assert err.value.status == 2  # fmi2Discard
         assert "step refused" in inst.log.text()
         out = inst.outputs()  # ... and no output pretends to be valid
-        assert math.isnan(out["max_sigma"]) and math.isnan(out["mode[1].frequency"]) and out["n_modes"] == 0
+        assert math.isnan(out["max_sigma"]) and math.isnan(out["mode[1].frequency"]) and out["n_modes"] == -1
         assert inst.get("solves")["solves"] == 1
         inst.set(**{name: before})  # a valid value lifts the refusal
         inst.fmu.doStep(0.1, 0.1)
         assert_outputs(inst.outputs(), expected_outputs(system, 0.5, 10.0, band_hz=BAND, n_outputs=N_OUT))
+        assert inst.get("status", "refused_input") == {"status": 0, "refused_input": -1}
         inst.fmu.terminate()
     finally:
         inst.free()
@@ -442,9 +448,9 @@ def test_bad_input_in_a_simulation_stops_it_with_the_message(built, capsys):
                        output=["mu", "max_sigma", "n_modes"], debug_logging=True)
     assert res["time"][-1] == pytest.approx(0.5)
     assert np.all(np.isfinite(res["max_sigma"][:-1])) and np.isnan(res["max_sigma"][-1])
-    assert res["mu"][-1] == 0.3 and res["n_modes"][-1] == 0
+    assert res["mu"][-1] == 0.3 and res["n_modes"][-1] == -1
     out = capsys.readouterr().out
-    assert "[ERROR] mu must lie in [0.0, inf] but found -0.2" in out and "step refused" in out
+    assert "[ERROR] mu must lie in [0.0, 10.0] but found -0.2" in out and "step refused" in out
 
 
 def test_numerical_failure_discards_the_step_and_outputs_nan(tmp_path):
@@ -464,12 +470,318 @@ def test_numerical_failure_discards_the_step_and_outputs_nan(tmp_path):
         assert err.value.status == 2  # fmi2Discard
         assert "eigen solve failed at mu = 1.0" in inst.log.text()
         out = inst.outputs()
-        assert math.isnan(out["max_sigma"]) and math.isnan(out["mode[1].frequency"]) and out["n_modes"] == 0
+        assert math.isnan(out["max_sigma"]) and math.isnan(out["mode[1].frequency"]) and out["n_modes"] == -1
         inst.set(mu=0.3)  # a valid point again
         inst.fmu.doStep(0.1, 0.1)
         assert_outputs(inst.outputs(), expected_outputs(system, 0.3, 1.0, n_outputs=2))
     finally:
         inst.free()
+
+
+# -- refusals a host reads without logging: status, refused_input, ranges, conditioning, steps ---------
+
+STATUS_NAMES = ("OK", "OUT_OF_RANGE", "NOT_FINITE", "EIGEN_SOLVE_FAILED", "ILL_CONDITIONED", "BAD_STEP",
+                "FIXED_PARAMETER", "NOT_SETTABLE", "INTERNAL_ERROR")
+
+
+def test_status_codes_are_the_documented_ones():
+    from fmu import slave_core
+
+    assert tuple(slave_core.STATUS[k] for k in range(len(STATUS_NAMES))) == STATUS_NAMES
+    readme = (Path(slave_core.__file__).parent / "README.md").read_text()
+    for code, name in enumerate(STATUS_NAMES):
+        assert f"| {code} | `{name}` |" in readme
+
+
+def test_simulation_with_logging_off_reports_the_refusal_in_status(built):
+    """fmpy's default (logging off, no message reaches the host) with mu = -1: status and refused_input say why."""
+    md = read_model_description(str(built["toy"]))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    res = simulate_fmu(unzipped(built["toy"]), stop_time=1.0, output_interval=0.1, start_values={"mu": -1.0},
+                       output=["mu", "status", "refused_input", "max_sigma", "mode[1].frequency", "n_modes"])
+    assert res["time"][-1] == 0.0  # the first step was discarded and fmpy stopped
+    assert np.all(res["status"] == 1)  # OUT_OF_RANGE
+    assert np.all(res["refused_input"] == vr["mu"])
+    assert np.all(np.isnan(res["max_sigma"])) and np.all(np.isnan(res["mode[1].frequency"]))
+    assert np.all(res["n_modes"] == -1) and np.all(res["mu"] == 0.3)  # the refused value was not taken
+
+
+def test_every_input_declares_min_and_max(built, built3):
+    for path in (built["toy"], built["two"], built3["path"]):
+        md = read_model_description(str(path))
+        for v in md.modelVariables:
+            if v.causality != "input":
+                continue
+            assert v.min is not None and v.max is not None, (path.name, v.name)
+            assert float(v.min) <= float(v.start) <= float(v.max), (path.name, v.name)
+        v = {x.name: x for x in md.modelVariables}
+        assert (float(v["mu"].min), float(v["mu"].max)) == (0.0, 10.0)  # squeal.config [analysis] friction_coefficient
+        assert (float(v["omega"].min), float(v["omega"].max)) == (-1e4, 1e4)  # and disc_speeds
+    # stiffness limits from the conditioning: well above the start values (a couple of decades is not refused)
+    v = {x.name: x for x in read_model_description(str(built["toy"])).modelVariables}
+    assert float(v["fluid"].min) == 0.0 and float(v["fluid"].max) > 1e3 * float(v["fluid"].start)
+    two = {x.name: x for x in read_model_description(str(built["two"])).modelVariables}
+    for name in ("friction_layer_factor", "pin_rotation"):
+        assert float(two[name].max) > 100 * float(two[name].start)
+
+
+def _refusal(inst):
+    return inst.get("status", "refused_input")
+
+
+def test_stiffness_above_its_conditioning_limit_is_refused_as_ill_conditioned(built):
+    """fluid = 1e30 (the issue's example) and 2 x the declared max: ILL_CONDITIONED naming fluid; half the max is answered."""
+    system = built["toy_system"]
+    inst = Instance(built["toy"], "stiff", extract(str(built["toy"])))
+    k_max = float(inst.vars["fluid"].max)
+    try:
+        inst.init(mu=0.5, omega=10.0)
+        for k in (1e30, 2 * k_max):
+            inst.set(fluid=k)
+            assert _refusal(inst) == {"status": 4, "refused_input": inst.vars["fluid"].valueReference}
+            assert "in-band eigenvalues are decided by rounding" in inst.log.text()
+            assert math.isnan(inst.outputs()["max_sigma"])
+            with pytest.raises(FMICallException) as err:
+                inst.fmu.doStep(0.0, 0.1)
+            assert err.value.status == 2  # fmi2Discard
+        inst.set(fluid=0.5 * k_max)  # within the limit: the library's answer
+        inst.fmu.doStep(0.0, 0.1)
+        assert _refusal(inst) == {"status": 0, "refused_input": -1}
+        assert_outputs(inst.outputs(), expected_outputs(system, 0.5, 10.0, {"fluid": 0.5 * k_max}, band_hz=BAND,
+                                                        n_outputs=N_OUT))
+        for t, k in ((0.1, 1e5), (0.2, 1e9)):  # two decades either side of the start value 1e7
+            inst.set(fluid=k)
+            inst.fmu.doStep(t, 0.1)
+            assert _refusal(inst)["status"] == 0
+    finally:
+        inst.free()
+
+
+def centrifugal_two_dof(g=1e8) -> ParametricSystem:
+    """2 DOFs with an Omega^2 stiffening term: at |Omega| = 1e4 rad/s (inside omega's range) the
+    stiffest mode reaches |lambda| ~ 1e8 against ~1e3 for the soft one, (1e8/1e3)^2 eps/2 ~ 1e-6 > 1e-9."""
+    M = (Term(np.eye(2)),)
+    K = (Term(np.array([[1e6, -1e5], [-1e5, 2e6]])), Term(np.diag([g, 0.0]), omega_power=2))
+    return ParametricSystem(("a", "b"), M, (Term(np.diag([1.0, 2.0])),), K)
+
+
+def test_ill_conditioned_point_is_refused_by_the_check_on_the_assembled_matrices(tmp_path):
+    """No input outside its range, but Omega^2 terms make the assembled K meaningless: refused, omega named."""
+    system = centrifugal_two_dof()
+    path = build_fmu(system, tmp_path / "centrifugal.fmu", n_outputs=2, mu=0.0, omega=1.0, model_name="Centrifugal")
+    inst = Instance(path, "cf", extract(str(path)))
+    try:
+        inst.init()
+        assert _refusal(inst) == {"status": 0, "refused_input": -1}
+        assert_outputs(inst.outputs(), expected_outputs(system, 0.0, 1.0, n_outputs=2))
+        inst.set(omega=1e4)
+        with pytest.raises(FMICallException) as err:
+            inst.fmu.doStep(0.0, 0.1)
+        assert err.value.status == 2
+        assert _refusal(inst) == {"status": 4, "refused_input": inst.vars["omega"].valueReference}
+        assert "ill-conditioned at mu = 0.0, omega = 10000.0" in inst.log.text()
+        assert math.isnan(inst.outputs()["mode[1].frequency"]) and inst.outputs()["n_modes"] == -1
+        inst.set(omega=30.0)  # a meaningful point again
+        inst.fmu.doStep(0.0, 0.1)
+        assert _refusal(inst)["status"] == 0
+        assert_outputs(inst.outputs(), expected_outputs(system, 0.0, 30.0, n_outputs=2))
+    finally:
+        inst.free()
+
+
+def test_operating_range_of_the_toy_brake_is_not_refused(built):
+    """mu in [0, 1.5] and Omega from 0.01 to 1000 rad/s either way: every point answered."""
+    inst = Instance(built["toy"], "range", extract(str(built["toy"])))
+    try:
+        inst.init()
+        t = 0.0
+        for mu in (0.0, 0.5, 1.5):
+            for omega in (0.01, 6.2, 100.0, -1000.0):
+                inst.set(mu=mu, omega=omega)
+                inst.fmu.doStep(t, 0.1)
+                t += 0.1
+                assert _refusal(inst)["status"] == 0, (mu, omega, inst.log.text())
+    finally:
+        inst.free()
+
+
+@pytest.mark.parametrize("step", [0.0, -0.1, float("nan"), float("inf")])
+def test_bad_step_size_is_discarded(built, step):
+    system = built["toy_system"]
+    inst = Instance(built["toy"], "h", extract(str(built["toy"])))
+    try:
+        inst.init(mu=0.6, omega=20.0)
+        with pytest.raises(FMICallException) as err:
+            inst.fmu.doStep(0.0, step)
+        assert err.value.status == 2  # fmi2Discard
+        assert "step size must be finite and > 0" in inst.log.text()
+        assert _refusal(inst) == {"status": 5, "refused_input": -1}
+        assert math.isnan(inst.outputs()["max_sigma"])
+        inst.fmu.doStep(0.0, 0.1)  # a valid step: the outputs are back, without a new solve
+        assert _refusal(inst)["status"] == 0 and inst.get("solves")["solves"] == 1
+        assert_outputs(inst.outputs(), expected_outputs(system, 0.6, 20.0, band_hz=BAND, n_outputs=N_OUT))
+    finally:
+        inst.free()
+
+
+def test_time_running_backwards_is_discarded(built):
+    inst = Instance(built["toy"], "back", extract(str(built["toy"])))
+    try:
+        inst.init()
+        t = 0.0
+        for _ in range(3):
+            inst.fmu.doStep(t, 0.1)
+            t += 0.1
+        # 0.1 + 0.1 + 0.1 = 0.30000000000000004: a host counting 3 * 0.1 or 0.3 is within its rounding
+        # ((steps + 1) eps |t| = 2.7e-16) and is not refused
+        inst.fmu.doStep(0.3, 0.1)
+        with pytest.raises(FMICallException) as err:
+            inst.fmu.doStep(0.2, 0.1)  # back by one step
+        assert err.value.status == 2
+        assert "time runs backwards" in inst.log.text()
+        assert _refusal(inst) == {"status": 5, "refused_input": -1}
+        inst.fmu.doStep(0.4, 0.1)  # on from the end of the last step
+        assert _refusal(inst)["status"] == 0 and not math.isnan(inst.outputs()["max_sigma"])
+    finally:
+        inst.free()
+
+
+def test_fmi3_bad_step_gives_fmi3_error(built3):
+    from fmpy.fmi3 import FMU3Slave
+
+    md = read_model_description(str(built3["path"]))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu = FMU3Slave(guid=md.guid, unzipDirectory=extract(str(built3["path"])),
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="step3")
+    fmu.instantiate(loggingOn=False)
+    try:
+        fmu.enterInitializationMode(startTime=0.0)
+        fmu.exitInitializationMode()
+        for h in (0.0, -0.1, float("nan")):
+            with pytest.raises(FMICallException) as err:
+                fmu.doStep(0.0, h)
+            assert err.value.status == 3  # fmi3Error
+            assert fmu.getInt32([vr["status"], vr["refused_input"]]) == [5, -1]
+        fmu.doStep(0.0, 0.1)
+        fmu.doStep(0.1, 0.1)
+        with pytest.raises(FMICallException):
+            fmu.doStep(0.0, 0.1)  # backwards
+        fmu.setFloat64([vr["fluid"]], [1e30])
+        assert fmu.getInt32([vr["status"], vr["refused_input"]]) == [4, vr["fluid"]]
+        fmu.terminate()
+    finally:
+        fmu.freeInstance()
+
+
+# -- the exit of a host (pythonfmu's static destructors, patched in the build) ------------------------
+
+def test_linux_binary_is_patched(built):
+    from fmu.build import patch_exit_crash
+
+    with zipfile.ZipFile(built["two"]) as z:
+        so = z.read("binaries/linux64/TwoDof.so")
+    raw = (Path(sys.modules["pythonfmu"].__file__).parent / "resources/binaries/linux64/libpythonfmu-export.so").read_bytes()
+    assert so != raw and patch_exit_crash(raw) == so  # the FMU carries pythonfmu's binary, patched
+    assert patch_exit_crash(so) == so and patch_exit_crash(b"not an ELF") == b"not an ELF"
+
+
+def test_ctypes_host_exits_cleanly_without_dlclose(built):
+    """fmpy's FMU2Slave: instantiate, setupExperiment, doStep, terminate, freeInstance and exit without
+    freeLibrary (dlclose), three instances, in a fresh interpreter."""
+    script = (
+        "import sys\n"
+        "from fmpy import read_model_description\n"
+        "from fmpy.fmi2 import FMU2Slave\n"
+        f"d = {str(unzipped(built['two']))!r}\n"
+        "md = read_model_description(d)\n"
+        "for i in range(3):\n"
+        "    f = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,"
+        " instanceName=f'h{i}')\n"
+        "    f.instantiate(); f.setupExperiment(startTime=0.0); f.enterInitializationMode()\n"
+        "    f.exitInitializationMode(); f.doStep(0.0, 0.1); f.terminate(); f.freeInstance()\n"
+        "print('end of main', flush=True)\n"
+    )
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120,
+                         cwd=str(built["dir"]))
+    assert run.returncode == 0 and "end of main" in run.stdout, run.stderr
+
+
+C_HOST = r"""
+#include <dlfcn.h>
+#include <stdio.h>
+#include <stdlib.h>
+typedef void* C;
+typedef struct { void* logger; void* (*alloc)(size_t, size_t); void (*free)(void*); void* step; void* env; } CB;
+static void logger(void* e, const char* n, int s, const char* c, const char* m, ...) { }
+int main(int argc, char** argv) {
+  void* h = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
+  if (!h) { printf("dlopen: %s\n", dlerror()); return 3; }
+  C (*inst)(const char*, int, const char*, const char*, const CB*, int, int) = dlsym(h, "fmi2Instantiate");
+  int (*setup)(C, int, double, double, int, double) = dlsym(h, "fmi2SetupExperiment");
+  int (*enter)(C) = dlsym(h, "fmi2EnterInitializationMode");
+  int (*leave)(C) = dlsym(h, "fmi2ExitInitializationMode");
+  int (*step)(C, double, double, int) = dlsym(h, "fmi2DoStep");
+  int (*term)(C) = dlsym(h, "fmi2Terminate");
+  void (*freei)(C) = dlsym(h, "fmi2FreeInstance");
+  static CB cb = {0, calloc, free, 0, 0};
+  cb.logger = (void*)logger;
+  for (int i = 0; i < 2; i++) {
+    C c = inst("c", 1, argv[2], argv[3], &cb, 0, 0);
+    if (!c) return 4;
+    if (setup(c, 0, 0, 0.0, 0, 0) || enter(c) || leave(c) || step(c, 0.0, 0.1, 1) || term(c)) return 5;
+    freei(c);
+  }
+  printf("end of main\n");
+  fflush(stdout);
+  return 0;
+}
+"""
+
+
+def test_c_host_exits_cleanly_without_dlclose(built, tmp_path):
+    """A C master (dlopen, fmi2Instantiate .. fmi2FreeInstance twice, no dlclose, return from main)
+    with libpython preloaded. Before the patch this aborted in every run (7 of 7, "free(): corrupted
+    unsorted chunks", status 134)."""
+    import os
+    import shutil
+    import sysconfig
+
+    if sys.platform != "linux" or shutil.which("gcc") is None:
+        pytest.skip("needs Linux and gcc")
+    libpython = Path(sysconfig.get_config_var("LIBDIR") or "") / (sysconfig.get_config_var("INSTSONAME") or "")
+    if not sysconfig.get_config_var("Py_ENABLE_SHARED") or not libpython.is_file():
+        pytest.skip("needs a shared libpython")
+    src = tmp_path / "host.c"
+    src.write_text(C_HOST)
+    subprocess.run(["gcc", "-o", str(tmp_path / "host"), str(src), "-ldl"], check=True, capture_output=True)
+    d = Path(unzipped(built["two"]))
+    md = read_model_description(str(d))
+    env = {**os.environ, "LD_PRELOAD": str(libpython), "PYTHONHOME": sys.base_prefix,
+           "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
+    run = subprocess.run([str(tmp_path / "host"), str(d / "binaries/linux64/TwoDof.so"), md.guid,
+                          (d / "resources").as_uri()], capture_output=True, text=True, timeout=120, env=env)
+    assert run.returncode == 0 and "end of main" in run.stdout, (run.returncode, run.stdout, run.stderr)
+
+
+def test_module_dict_keeps_its_references_over_instantiations(built):
+    """pythonfmu's findClass Py_DECREFs the slave module's __dict__ once per fmi2Instantiate (a borrowed
+    reference); the slave gives it back, so its reference count does not fall behind its referrers."""
+    import gc
+
+    d = extract(str(built["two"]))
+    module = (Path(d) / "resources/slavemodule.txt").read_text().strip()
+
+    def deficit():
+        g = sys.modules[module].__dict__
+        gc.collect()
+        return len(gc.get_referrers(g)) - (sys.getrefcount(g) - 2)  # minus g and the argument
+
+    counts = []
+    for i in range(4):
+        inst = Instance(built["two"], f"dict{i}", d)
+        inst.free()
+        counts.append(deficit())
+    assert counts == [counts[0]] * 4, counts
 
 
 def test_build_refuses_bad_arguments(tmp_path):
@@ -593,7 +905,8 @@ def test_fmi3_bad_input_makes_the_step_return_fmi3_error(built3):
         with pytest.raises(FMICallException) as err:
             fmu.doStep(0.0, 0.1)
         assert err.value.status == 3  # fmi3Error
-        assert any(s == 3 and "mu must lie in [0.0, inf] but found -0.5" in m for s, m in messages), messages
+        assert any(s == 3 and "mu must lie in [0.0, 10.0] but found -0.5" in m for s, m in messages), messages
+        assert fmu.getInt32([vr["status"], vr["refused_input"]]) == [1, vr["mu"]]
         assert math.isnan(fmu.getFloat64([vr["sigma"]], nValues=N_OUT)[0])
         fmu.setFloat64([vr["mu"]], [0.5])
         fmu.doStep(0.1, 0.1)
