@@ -30,7 +30,6 @@ import io
 import json
 import math
 import re
-import shutil
 import sys
 import tempfile
 import xml.etree.ElementTree as ET
@@ -552,16 +551,22 @@ def patch_exit_crash(so: bytes) -> bytes:
 
 
 def _rewrite(raw: Path, dest: Path, variables: list[dict], fix) -> None:
-    """Copy the FMU with the fixed modelDescription.xml and patched Linux binaries, compressed, atomically."""
-    tmp = dest.with_name(dest.name + ".part")
-    with zipfile.ZipFile(raw) as zin, zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zout:
-        for item in zin.infolist():
-            data = zin.read(item.filename)
-            if item.filename == "modelDescription.xml":
-                data = fix(data, variables)
-            elif item.filename.startswith("binaries/") and "linux" in item.filename and item.filename.endswith(".so"):
-                data = patch_exit_crash(data)
-            if "__pycache__" in item.filename:
-                continue
-            zout.writestr(item.filename, data)
-    shutil.move(tmp, dest)
+    """Copy the FMU with the fixed modelDescription.xml and patched Linux binaries, compressed, atomically.
+
+    (:func:`squeal.io.atomic_write`: the umask's file mode; a full disk is an OutputError naming *dest*.)
+    """
+    from squeal.io import atomic_write
+
+    def write(tmp):
+        with zipfile.ZipFile(raw) as zin, zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zout:
+            for item in zin.infolist():
+                data = zin.read(item.filename)
+                if item.filename == "modelDescription.xml":
+                    data = fix(data, variables)
+                elif item.filename.startswith("binaries/") and "linux" in item.filename and item.filename.endswith(".so"):
+                    data = patch_exit_crash(data)
+                if "__pycache__" in item.filename:
+                    continue
+                zout.writestr(item.filename, data)
+
+    atomic_write(dest, write)

@@ -20,11 +20,12 @@ import numpy as np
 from .config import disc_from_config
 from .coupling import CoupledBrake, couple
 from .eigen import Spectrum, solve_standard, spectrum
-from .errors import ConfigError, nearest
+from .errors import ConfigError, ParameterError, nearest
 from .participation import EnergyPartition, ModeParticipation
 from .subspace import ProjectedSystem, project_modes
 
-__all__ = ["AnalysisModel", "OperatingResult", "build_model", "solve_point", "table4_bands", "compare_table4"]
+__all__ = ["AnalysisModel", "OperatingResult", "build_model", "solve_point", "table4_bands", "compare_table4",
+           "declared_springs"]
 
 
 @dataclass(frozen=True)
@@ -81,13 +82,27 @@ def _stationary_from_config(cfg: dict):
     """(model, reference-brake wrapper or None)."""
     st = cfg["stationary"]
     wrapper = None
+    where = cfg.get("_path", "configuration")
+    d = cfg["disc"]
     if st["model"] == "import":
-        from .stationary.importing import load_stationary
+        from pathlib import Path
 
-        model = load_stationary(st["table"], cfg.get("_base_dir", "."))
+        from .stationary.importing import check_contacts_on_disc, load_stationary
+
+        model = load_stationary(st["table"], cfg.get("_base_dir", "."), where=where)
+        contacts = Path(str(st["table"].get("contacts", "contacts.csv")))
+        contacts = contacts if contacts.is_absolute() else Path(cfg.get("_base_dir", ".")) / contacts
+        check_contacts_on_disc(model, d["inner_radius"], d["outer_radius"], d["thickness"], where=str(contacts))
     else:
-        from .stationary.brake import build_reference_brake
+        from .stationary.brake import BrakeGeometry, build_reference_brake
         from .stationary.model import Damping
+
+        g = BrakeGeometry()  # the reference brake's pads must lie on the configured disc (checked before the build)
+        if not d["inner_radius"] <= g.pad_inner_radius < g.pad_outer_radius <= d["outer_radius"]:
+            raise ConfigError(
+                f"{where}: [disc] the reference brake's pads cover r = {g.pad_inner_radius:g}..{g.pad_outer_radius:g} m, which must lie "
+                f"on the disc, inner_radius..outer_radius = {d['inner_radius']:g}..{d['outer_radius']:g} m (another brake: "
+                "[stationary] model = 'import')")
 
         springs = dict(cfg.get("springs", {}))
         factor = springs.pop("friction_layer_factor", st["friction_layer_factor"])  # terms like the springs
@@ -103,10 +118,10 @@ def _stationary_from_config(cfg: dict):
     springs = cfg.get("springs", {})
     for name in springs:
         if name not in model.spring_names:
-            where = cfg.get("_path", "configuration")
             raise ConfigError(f"{where}: [springs] unknown stiffness '{name}'{nearest(name, model.spring_names)}")
     if springs:
         model = model.with_springs(**springs)
+    model.check_spring_values(f"{where}: [springs]" if springs else where)  # against the model's own stiffness scale
     return model, wrapper
 
 
@@ -162,13 +177,21 @@ def build_model(cfg: dict, *, projected: bool | None = None, progress=None, stat
         mask = None
     band_lo, band_hi = cfg["analysis"]["band_hz"]
     stationary = full
+    if not cfg["reduction"]["enabled"]:  # the reduction refuses a part held by nothing; unreduced, check here
+        full.check_held(f"{cfg.get('_path', 'configuration')}: [reduction] enabled = false")
     if cfg["reduction"]["enabled"]:
         say("Craig-Bampton reduction")
         from .stationary.reduction import craig_bampton
 
         t = time.perf_counter()
         cut = cfg["reduction"]["cutoff_hz"] or None
-        red = craig_bampton(full, cutoff_hz=cut, band_top_hz=band_hi, residual_vectors=cfg["reduction"]["residual_vectors"])
+        try:
+            red = craig_bampton(full, cutoff_hz=cut, band_top_hz=band_hi, residual_vectors=cfg["reduction"]["residual_vectors"])
+        except ParameterError as exc:
+            n_q = sum(d == "q" for d in full.dof_direction)
+            why = (f"the stationary model is already reduced ({n_q} generalised coordinates, e.g. exported by squeal)" if n_q
+                   else "to analyse the stationary model unreduced")
+            raise ParameterError(f"{exc}; {cfg.get('_path', 'configuration')}: {why}: set [reduction] enabled = false") from None
         stationary = red.model
         info["reduced_dofs"] = stationary.n
         info["fixed_interface_modes"] = red.n_modes
@@ -247,3 +270,18 @@ def compare_table4(unstable_hz, shift_hz: float = 200.0, tolerance_hz: float = 1
         out.append({**b, "target_low_hz": lo, "target_high_hz": hi, "nearest_unstable_hz": nearest_f,
                     "distance_hz": d, "hit": d <= tolerance_hz})
     return out
+
+
+def declared_springs(cfg: dict) -> tuple[str, ...] | None:
+    """Names of the stiffness terms of the model of *cfg*, known without building it.
+
+    The reference brake: ``friction_layer_factor``, ``pad_modulus`` and its named springs; an
+    imported model: its ``[stationary.springs.NAME]`` tables. None where only the build tells.
+    """
+    st = cfg["stationary"]
+    if st["model"] == "reference":
+        from .stationary.brake import DEFAULT_SPRINGS
+
+        return ("friction_layer_factor", "pad_modulus") + tuple(DEFAULT_SPRINGS)
+    springs = st.get("table", {}).get("springs")
+    return tuple(springs) if isinstance(springs, dict) else None

@@ -2,7 +2,8 @@
 
 Each benchmark is a function ``bench_NAME(report) -> None`` registered in :data:`BENCHMARKS`;
 it records lines and numbers through the :class:`Report`. The machine is described first
-(processor, cores, memory, BLAS), so that a number can be read with its context.
+(processor, cores, memory, BLAS, and the BLAS thread pools in use with squeal's thread setting), so that a
+number can be read with its context.
 """
 
 from __future__ import annotations
@@ -55,6 +56,10 @@ def machine() -> dict:
         pass
     import scipy
 
+    from .threads import blas_info, current
+
+    pools = blas_info()
+    setting = current()
     return {
         "cpu": cpu,
         "cores": os.cpu_count(),
@@ -63,6 +68,9 @@ def machine() -> dict:
         "numpy": np.__version__,
         "scipy": scipy.__version__,
         "blas": blas,
+        "blas_libraries": pools,
+        "threads": {"setting": setting.describe() if setting else "not configured (library use)",
+                    "in_use": sorted({d["threads"] for d in pools if d["threads"] is not None})},
         "platform": platform.platform(),
     }
 
@@ -120,6 +128,9 @@ def run(names: list[str], report: Report | None = None) -> Report:
     m = report.results["machine"]
     report.line(f"machine: {m['cpu']}, {m['cores']} cores, {m['memory_gib']} GiB, Python {m['python']}, "
                 f"numpy {m['numpy']}, scipy {m['scipy']}, BLAS {m['blas']}")
+    libs = "; ".join(f"{d['library']} {d['version']} ({d['architecture']}, {d['threading_layer']}, {d['file']}): "
+                     f"{d['threads']} thread(s)" for d in m["blas_libraries"]) or "none found"
+    report.line(f"threads: {m['threads']['setting']}; thread pools (threadpoolctl): {libs}")
     if names == ["all"] or not names:
         names = list(BENCHMARKS)
     for name in names:

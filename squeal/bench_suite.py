@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
@@ -9,6 +10,7 @@ import scipy.linalg
 import scipy.optimize
 
 from .bench import best_of, peak_rss_mib, register
+from .eigen import companion_attainable_accuracy
 from .system import _dense
 from . import bench_gap  # noqa: F401 - registers 'gap' (issue 8)
 
@@ -47,16 +49,9 @@ def _attainable_accuracy(sys_pencil, sys_real):
     lam = -mu
     yBx = np.abs(np.sum(Y.conj() * (B @ X), axis=0))
     kn = (np.linalg.norm(A, 2) + np.abs(lam) * np.linalg.norm(B, 2)) * np.linalg.norm(X, axis=0) * np.linalg.norm(Y, axis=0)
-    M, C, K = (_dense(a) for a in (sys_real.M, sys_real.C, sys_real.K))
-    n = M.shape[0]
-    S = np.zeros((2 * n, 2 * n))
-    S[:n, n:] = np.eye(n)
-    S[n:] = -np.linalg.solve(M, np.hstack([K, C]))
-    Sb, _ = scipy.linalg.matrix_balance(S)
-    lf, W, V = scipy.linalg.eig(Sb, left=True, right=True)
-    kf = np.linalg.norm(Sb, 2) * np.linalg.norm(W, axis=0) * np.linalg.norm(V, axis=0) / np.abs(np.sum(W.conj() * V, axis=0))
+    lf, af = companion_attainable_accuracy(sys_real)
     pn, pf = lam.imag > 0, lf.imag > 0
-    return ((lam[pn], eps * kn[pn] / yBx[pn] / np.abs(lam[pn])), (lf[pf], eps * kf[pf] / np.abs(lf[pf])))
+    return ((lam[pn], eps * kn[pn] / yBx[pn] / np.abs(lam[pn])), (lf[pf], af[pf]))
 
 
 @register("eigen")
@@ -450,3 +445,46 @@ def bench_disc(report):
     report.record("disc_3d_max_error", max(errs))
     report.target("3-D solid within 2 % for the modes of l = 0..4 below 9 kHz", max(errs) <= 0.02,
                   f"{len(rows)} modes, max {100 * max(errs):.2f} %, 3-D model {t_3d:.1f} s")
+
+
+@register("threads")
+def bench_threads(report):
+    """Issue 14: the same solves with one BLAS thread and with the BLAS default (one per core), in this process.
+
+    threadpoolctl's ``threadpool_limits`` switches the count around each timing, so both run on
+    the same model, machine and load; the ratio decides :data:`squeal.threads.DEFAULT_THREADS`.
+    """
+    from threadpoolctl import threadpool_limits
+
+    from .eigen import solve_standard, spectrum
+    from .threads import DEFAULT_THREADS, current
+
+    model = _default_model(report)
+    point = model.point(0.7, 6.2)
+    sys_full = model.brake.system.at(point)
+    sys_proj = model.projected.system.at(point)
+    M, _, K = (_dense(a) for a in model.brake.system.matrices(model.brake.system.point(0.0, 0.0)))
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on every platform
+        cores = os.cpu_count() or 1
+    setting = current()
+    report.line(f"  squeal's setting: {setting.describe() if setting else 'not configured (library use)'}; "
+                f"default {DEFAULT_THREADS}; BLAS default {cores} (one per core)")
+    cases = {
+        f"full eigen solve (companion {2 * sys_full.n} x {2 * sys_full.n})": lambda: spectrum(sys_full, solve_standard),
+        f"projected eigen solve ({2 * sys_proj.n} x {2 * sys_proj.n}), eigenvalues only":
+            lambda: spectrum(sys_proj, solve_standard, vectors=False),
+        f"real modes at mu = 0 (eigh, {M.shape[0]} DOFs)": lambda: scipy.linalg.eigh(K, M),
+    }
+    out = {}
+    for name, fn in cases.items():
+        t = {}
+        for n in sorted({1, cores}):
+            with threadpool_limits(limits=n):
+                t[n] = best_of(fn, repeat=3)
+        ratio = t[cores] / t[1]
+        out[name] = {"seconds_1_thread": t[1], f"seconds_{cores}_threads": t[cores], "ratio_default_over_1": ratio}
+        report.line(f"  {name}: 1 thread {1e3 * t[1]:.1f} ms, {cores} threads {1e3 * t[cores]:.1f} ms "
+                    f"(ratio {ratio:.2f}; < 1: threads help)")
+    report.record("threads", {"cores": cores, "setting": setting.describe() if setting else None, "cases": out})

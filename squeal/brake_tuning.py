@@ -23,9 +23,13 @@ import numpy as np
 
 from .errors import ParameterError
 
-__all__ = ["TABLE3_SPRINGS", "BandTarget", "TuningResult", "band_report", "tune_springs"]
+__all__ = ["TABLE3_SPRINGS", "MAX_SAMPLES", "BandTarget", "TuningResult", "band_report", "tune_springs"]
 
 #: The interface stiffnesses of Table III (with the friction-layer factor), where a model has them.
+#: Most quasi-random candidates of :func:`tune_springs`: the Sobol' design is drawn whole
+#: (2^20 points x 8 stiffnesses: 64 MB), and at ~10 ms per projected solve that is hours already.
+MAX_SAMPLES = 1 << 20
+
 TABLE3_SPRINGS = (
     "friction_layer_factor", "brake_fluid", "piston_backplate_z", "piston_backplate_theta",
     "trailing_abutment_theta", "leading_abutment_theta", "leading_abutment_r", "guide_pin_z",
@@ -111,6 +115,8 @@ def tune_springs(
     names = list(defaults)
     if not names:
         raise ParameterError("tune_springs: no stiffness to tune")
+    if isinstance(samples, bool) or int(samples) != samples or not 1 <= samples <= MAX_SAMPLES:
+        raise ParameterError(f"tune_springs: samples must be an integer in [1, {MAX_SAMPLES}] but found {samples!r}")
     lo, hi = [], []
     for n in names:
         v = float(defaults[n])

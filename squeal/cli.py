@@ -28,6 +28,10 @@ def _cmd_disc(args) -> int:
     from .errors import ParameterError
 
     cfg = load_config(args.config)
+    if args.json:
+        from .io import check_output
+
+        check_output(args.json, "--json")
     plate = plate_from_config(cfg)
     d = cfg["disc"]
     if args.fit and (d["model"] != "plate" or d["in_plane_modes"]):
@@ -64,6 +68,9 @@ def _cmd_disc(args) -> int:
         for name, unit in (("translational_stiffness", "N/m^2"), ("rotational_stiffness", "N/rad"), ("thickness", "m")):
             if any(name in b for b in fit.at_bound):
                 print(f"  {name:<24} {fit.values[name]:.4g} {unit} (at its bound: no standard error)")
+            elif not math.isfinite(fit.std_errors[name]):
+                print(f"  {name:<24} {fit.values[name]:.4g} {unit} (no standard error: as many rows as parameters "
+                      "or a singular fit)")
             else:
                 print(f"  {name:<24} {fit.values[name]:.4g} +- {fit.std_errors[name]:.2g} {unit}")
         print(f"  RMS relative residual {100 * fit.rms:.2f} %, worst {100 * fit.max_abs_residual:.2f} %")
@@ -114,12 +121,16 @@ def _cmd_analyze(args) -> int:
     from pathlib import Path
 
     from .analysis import build_model, compare_table4, solve_point, table4_bands
-    from .io import write_json
+    from .io import OutputSet, check_output, write_json
     from .plots import plot_noise_index
 
     cfg = _load(args)
     if args.solver:
         cfg["analysis"]["solver"] = args.solver
+    outdir = Path(args.out)
+    json_path = Path(args.json) if args.json else outdir / "analysis.json"
+    check_output(json_path, "--json" if args.json else "--out")
+    check_output(outdir / "noise_index.png", "--out")
     a = cfg["analysis"]
     say = _say(args.quiet)
     model = build_model(cfg, progress=say)
@@ -157,10 +168,9 @@ def _cmd_analyze(args) -> int:
             + (f" ({b['nearest_unstable_hz']:.0f})" if np.isfinite(b["nearest_unstable_hz"]) else "")
             for b in d["table4"])
         print(f"  Omega = {r.spectrum.point.omega:g}, mu = {r.spectrum.point.mu:g}: {hits}/4 bands hit. {line}")
-    outdir = Path(args.out)
-    json_path = Path(args.json) if args.json else outdir / "analysis.json"
-    plot_noise_index(results, outdir / "noise_index.png", bands=table4_bands(), title="Predicted unstable modes")
-    write_json(json_path, out)
+    with OutputSet():
+        plot_noise_index(results, outdir / "noise_index.png", bands=table4_bands(), title="Predicted unstable modes")
+        write_json(json_path, out)
     print(f"wrote {json_path} and {outdir / 'noise_index.png'}")
     return 0
 
@@ -169,16 +179,19 @@ def _cmd_discs(args) -> int:
     from pathlib import Path
 
     from .disc_comparison import DEFAULT_VARIANTS, compare_discs, plot_comparison, variants_named
-    from .io import write_json
+    from .io import OutputSet, check_output, write_json
 
     variants = variants_named(args.variants) if args.variants else DEFAULT_VARIANTS
     cfg = _load(args)
-    result = compare_discs(cfg, variants, progress=_say(args.quiet))
-    print("\n".join(result.summary()))
     outdir = Path(args.out)
     json_path = Path(args.json) if args.json else outdir / "discs.json"
-    write_json(json_path, result.to_dict())
-    plot_comparison(result, outdir / "discs.png")
+    check_output(json_path, "--json" if args.json else "--out")
+    check_output(outdir / "discs.png", "--out")
+    result = compare_discs(cfg, variants, progress=_say(args.quiet))
+    print("\n".join(result.summary()))
+    with OutputSet():
+        write_json(json_path, result.to_dict())
+        plot_comparison(result, outdir / "discs.png")
     print(f"wrote {json_path} and {outdir / 'discs.png'}")
     return 0
 
@@ -203,13 +216,27 @@ def _parse_values(text: str) -> np.ndarray:
 def _cmd_sweep(args) -> int:
     from pathlib import Path
 
-    from .analysis import build_model
+    from .analysis import build_model, declared_springs
+    from .errors import ParameterError, nearest
+    from .io import OutputSet, check_output
     from .plots import plot_sweep
     from .progress import Progress
     from .sweep import sweep
 
     cfg = _load(args)
     values = _parse_values(args.values)
+    springs = declared_springs(cfg)  # the reference brake's and an imported model's are known before the build
+    if springs is not None and args.param not in ("mu", "omega") + springs:
+        valid = ("mu", "omega") + springs
+        raise ParameterError(f"--param '{args.param}' is not mu, omega or a stiffness of the model"
+                             f"{nearest(args.param, valid)}; valid: {', '.join(valid)}")
+    if args.param != "omega" and np.any(values < 0):  # mu and stiffnesses (Omega's sign is the sense of rotation)
+        what = "mu" if args.param == "mu" else f"stiffness '{args.param}'"
+        raise ParameterError(f"--values '{args.values}': {what} must be >= 0 but found {values.min():g}")
+    out = Path(args.out)
+    stem = f"sweep_{args.param}"
+    for ext in ("csv", "json", "png"):
+        check_output(out / f"{stem}.{ext}", "--out")
     say = _say(args.quiet)
     model = build_model(cfg, projected=not args.full, progress=say)
     system = model.brake.system if args.full else model.projected.system
@@ -222,12 +249,11 @@ def _cmd_sweep(args) -> int:
     bar = Progress(values.size, "sweep")
     sw = sweep(system, args.param, values, mu=mu, omega=omega, band_hz=tuple(a["band_hz"]), progress=bar)
     bar.close()
-    out = Path(args.out)
-    stem = f"sweep_{args.param}"
-    sw.write_csv(out / f"{stem}.csv")
-    sw.write_json(out / f"{stem}.json")
     unit = {"mu": "", "omega": "rad/s"}.get(args.param, "N/m")
-    plot_sweep(sw, out / f"{stem}.png", unit=unit, band_hz=tuple(a["band_hz"]))
+    with OutputSet():
+        sw.write_csv(out / f"{stem}.csv")
+        sw.write_json(out / f"{stem}.json")
+        plot_sweep(sw, out / f"{stem}.png", unit=unit, band_hz=tuple(a["band_hz"]))
     unstable = np.nanmax(sw.sigma, axis=1) > 0
     print(f"{sw.eigenvalues.shape[0]} tracked modes, {int(unstable.sum())} unstable somewhere in the sweep")
     for t in np.flatnonzero(unstable):
@@ -243,12 +269,20 @@ def _cmd_tune(args) -> int:
     from pathlib import Path
 
     from .analysis import build_model, table4_bands
-    from .brake_tuning import TABLE3_SPRINGS, BandTarget, tune_springs
+    from .brake_tuning import MAX_SAMPLES, TABLE3_SPRINGS, BandTarget, tune_springs
     from .eigen import spectrum
-    from .io import atomic_write, write_json
+    from .errors import ParameterError
+    from .io import OutputSet, atomic_write, check_output, write_json
     from .progress import Progress
 
     cfg = _load(args)
+    if not 1 <= args.samples <= MAX_SAMPLES:
+        raise ParameterError(f"--samples must be in [1, {MAX_SAMPLES}] but found {args.samples}")
+    if not math.isfinite(args.shift):
+        raise ParameterError(f"--shift must be a finite number of Hz but found {args.shift}")
+    out = Path(args.out)
+    for name in ("tuned.json", "tuned_springs.toml"):
+        check_output(out / name, "--out")
     say = _say(args.quiet)
     model = build_model(cfg, projected=True, progress=say)
     values = model.brake.system.spring_values
@@ -280,12 +314,12 @@ def _cmd_tune(args) -> int:
     print("tuned stiffnesses:")
     for n, v in res.springs.items():
         print(f"  {n:<26} {v:.4g}  (default {defaults[n]:.4g})")
-    out = Path(args.out)
-    write_json(out / "tuned.json", {"springs": res.springs, "defaults": defaults, "bands": res.bands,
-                                    "default_bands": res.default_bands, "unstable_hz": res.unstable_hz,
-                                    "mu": mu, "omega_rad_s": omega, "cost": res.cost, "default_cost": res.default_cost})
     text = "[springs]\n" + "".join(f"{n} = {v:.6g}\n" for n, v in res.springs.items())
-    atomic_write(out / "tuned_springs.toml", lambda tmp: Path(tmp).write_text(text))
+    with OutputSet():
+        write_json(out / "tuned.json", {"springs": res.springs, "defaults": defaults, "bands": res.bands,
+                                        "default_bands": res.default_bands, "unstable_hz": res.unstable_hz,
+                                        "mu": mu, "omega_rad_s": omega, "cost": res.cost, "default_cost": res.default_cost})
+        atomic_write(out / "tuned_springs.toml", lambda tmp: Path(tmp).write_text(text))
     print(f"wrote {out / 'tuned.json'} and {out / 'tuned_springs.toml'} (a [springs] table for a configuration)")
     return 0
 
@@ -299,6 +333,10 @@ def _cmd_bench(args) -> int:
     for n in names:
         if n != "all" and n not in BENCHMARKS:
             raise ParameterError(f"unknown benchmark '{n}'{nearest(n, BENCHMARKS)}; valid: {sorted(BENCHMARKS)}")
+    if args.json:
+        from .io import check_output
+
+        check_output(args.json, "--json")
     report = run(names)
     if args.json:
         from .io import write_json
@@ -312,35 +350,52 @@ def _cmd_verify(args) -> int:
     from pathlib import Path
 
     from transient import plot_verification, verify
+    from transient.verify import check_arguments
 
     from .analysis import build_model
-    from .io import write_json
+    from .io import OutputSet, check_output, write_json
 
     cfg = _load(args)
-    say = _say(args.quiet)
-    model = build_model(cfg, projected=False, progress=say)
+    check_arguments(args.top, args.threshold, args.disc_cycles,
+                    names=("--top", "--threshold", "--disc-cycles"))
     a = cfg["analysis"]
     out = Path(args.out)
     for omega in a["disc_speeds"]:
         for mu in a["friction_coefficient"]:
-            point = model.point(mu, omega)
-            say(f"time integration of the top {args.top} unstable modes at mu = {mu:g}, Omega = {omega:g} rad/s")
-            res = verify(model.brake, point, top=args.top, noise_index_threshold=args.threshold,
-                         band_hz=tuple(a["band_hz"]), stable="least_damped", disc_frame_cycles=args.disc_cycles)
-            print(res.table())
-            for note in res.notes:
-                print(f"  note: {note}")
-            stem = f"verify_mu{mu:g}_omega{omega:g}"
-            plot_verification(res, out / f"{stem}.png")
-            write_json(out / f"{stem}.json", res.to_dict())
-            print(f"wrote {out / (stem + '.png')} and {out / (stem + '.json')}")
+            for ext in ("png", "json"):
+                check_output(out / f"verify_mu{mu:g}_omega{omega:g}.{ext}", "--out")
+    say = _say(args.quiet)
+    model = build_model(cfg, projected=False, progress=say)
+    with OutputSet() as outputs:  # every point's figure and JSON, committed together at the end
+        for omega in a["disc_speeds"]:
+            for mu in a["friction_coefficient"]:
+                point = model.point(mu, omega)
+                say(f"time integration of the top {args.top} unstable modes at mu = {mu:g}, Omega = {omega:g} rad/s")
+                res = verify(model.brake, point, top=args.top, noise_index_threshold=args.threshold,
+                             band_hz=tuple(a["band_hz"]), stable="least_damped", disc_frame_cycles=args.disc_cycles)
+                print(res.table())
+                for note in res.notes:
+                    print(f"  note: {note}")
+                stem = f"verify_mu{mu:g}_omega{omega:g}"
+                plot_verification(res, out / f"{stem}.png")
+                write_json(out / f"{stem}.json", res.to_dict())
+    print(f"wrote {', '.join(str(p) for p in outputs.paths)}")
     return 0
 
 
 def _cmd_fmu_build(args) -> int:
+    from fmu.build import _model_identifier
+
+    from .errors import ParameterError
     from .fmu_export import build_from_config
+    from .io import check_output
 
     cfg = _load(args)
+    try:
+        _model_identifier(args.model_name)  # the FMI modelIdentifier: a C identifier
+    except ParameterError as exc:
+        raise ParameterError(f"--model-name: {exc}") from None
+    check_output(args.output, "-o/--output")
     say = _say(args.quiet)
     path, info = build_from_config(cfg, args.output, n_outputs=args.outputs, model_name=args.model_name,
                                    progress=say, fmi_version=args.fmi)
@@ -352,24 +407,35 @@ def _cmd_fmu_build(args) -> int:
 
 def _cmd_diagnose(args) -> int:
     from .gap import GapModel, diagnose
+    from .errors import ParameterError
     from .gap.report import text_report
-    from .io import write_json
+    from .io import OutputSet, check_output, write_json
     from .measurements import read_measurements
     from .progress import Progress
 
+    if args.json:
+        check_output(args.json, "--json")
+    if args.plots:
+        check_output(args.plots, "--plots", folder=True)
     meas = read_measurements(args.measurements)  # a malformed file is refused before anything is built
+    n = len(meas.kind)
+    folds = 5 if args.folds is None else args.folds
+    if args.folds is not None and not 2 <= args.folds <= max(n, 2):
+        raise ParameterError(f"--folds must be in [2, {max(n, 2)}] (at most one fold per row of "
+                             f"{args.measurements}) but found {args.folds}")
     base = GapModel.from_config(_load(args))
     bar = Progress(1, "diagnosis")
-    result = diagnose(meas, base, folds=args.folds, seed=args.seed, progress=bar)
+    result = diagnose(meas, base, folds=folds, seed=args.seed, progress=bar)
     bar.close()
     print(text_report(result))
     written = []
-    if args.json:
-        written.append(str(write_json(args.json, result.to_json())))
-    if args.plots:
-        from .gap.plots import plot_residuals
+    with OutputSet():
+        if args.json:
+            written.append(str(write_json(args.json, result.to_json())))
+        if args.plots:
+            from .gap.plots import plot_residuals
 
-        written += [str(p) for p in plot_residuals(result, args.plots)]
+            written += [str(p) for p in plot_residuals(result, args.plots)]
     if written:
         print(f"wrote {', '.join(written)}")
     return 0
@@ -381,6 +447,7 @@ def _cmd_propensity(args) -> int:
     from pathlib import Path
 
     from .analysis import build_model
+    from .io import OutputSet, check_output
     from .progress import Progress
     from .propensity import (DaskExecutor, LocalExecutor, SerialExecutor, brake_evaluator, design, read_stream,
                              run_propensity, spec_from_config)
@@ -394,6 +461,10 @@ def _cmd_propensity(args) -> int:
     model_cfg = {k: v for k, v in cfg.items() if not k.startswith("_") and k != "propensity"}
     fingerprint = hashlib.sha256(json.dumps(model_cfg, sort_keys=True, default=str).encode()).hexdigest()[:16]
     out = Path(args.out)
+    check_output(out, "--out")
+    check_output(out.with_suffix(".json"), "--out")
+    if args.plots:
+        check_output(args.plots, "--plots", folder=True)
     if out.exists() and not args.resume:
         raise SquealError(f"{out} exists; continue it with --resume or remove it")
     if args.resume and out.exists():
@@ -420,11 +491,17 @@ def _cmd_propensity(args) -> int:
           f"{spec.report_band_hz[0]:g}-{spec.report_band_hz[1]:g} Hz")
     print(res.summary())
     summary = out.with_suffix(".json")
-    res.write_json(summary)
     written = [str(out), str(summary)]
-    if args.plots:
-        written += [str(p) for p in res.plot(args.plots)]
+    with OutputSet():
+        res.write_json(summary)
+        if args.plots and res.complete:
+            written += [str(p) for p in res.plot(args.plots)]
     print(f"wrote {', '.join(written)}")
+    if not res.complete:
+        f = res.failures[0]
+        raise SquealError(f"{len(res.failures)} of {res.design.n_rows} samples failed (first: sample {f['index']}, "
+                          f"{f['error']}); no probabilities reported; {out} holds the finished samples: fix the "
+                          f"cause and continue with --resume")
     return 0
 
 
@@ -461,6 +538,7 @@ def _plate_line(plate) -> str:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="squeal", description="Disc-brake squeal by the moving-load complex eigenvalue method.")
+    parser.add_argument("--threads", metavar="N", default=None, help=_THREADS_HELP)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     p = sub.add_parser("disc", help="natural modes of the annular-plate disc; --fit tunes it to measured modes")
     p.add_argument("config", nargs="?", help="TOML configuration (default: the paper's disc, clamped inner edge)")
@@ -545,7 +623,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--model", dest="config", metavar="CONFIG", help="base model configuration (default: the paper's model)")
     p.add_argument("--json", metavar="FILE", help="write the diagnosis as JSON")
     p.add_argument("--plots", metavar="DIR", help="write the residual plots (PNG) to DIR")
-    p.add_argument("--folds", type=int, default=5, help="cross-validation folds (default 5)")
+    p.add_argument("--folds", type=int, help="cross-validation folds, 2 to the row count (default 5, at most one per row)")
     p.add_argument("--seed", type=int, default=0, help="seed of the fold split (default 0)")
     p.set_defaults(func=_cmd_diagnose)
 
@@ -553,7 +631,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("names", nargs="*", help="eigen, stationary, ... or all (default)")
     p.add_argument("--json", metavar="FILE", help="write the results as JSON")
     p.set_defaults(func=_cmd_bench)
+    _add_threads_option(sub)
     return parser
+
+
+_THREADS_HELP = ("BLAS/OpenMP threads of this process (default: SQUEAL_THREADS, else OPENBLAS/OMP/MKL_NUM_THREADS "
+                 "when set, else 1; pool workers get 1 each)")
+
+
+def _add_threads_option(subparsers) -> None:
+    """``--threads`` after any subcommand too (``squeal analyze --threads 2``); unset there, the top level's holds."""
+    for p in subparsers.choices.values():
+        p.add_argument("--threads", metavar="N", default=argparse.SUPPRESS, help=_THREADS_HELP)
+        for action in p._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                _add_threads_option(action)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -564,6 +656,9 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as exc:  # argparse: --help (0) or a usage error (2)
         return int(exc.code or 0)
     try:
+        from .threads import configure
+
+        configure(args.threads)  # refuses a bad --threads / SQUEAL_THREADS before any work
         return args.func(args)
     except SquealError as exc:
         print(f"squeal: error: {exc}", file=sys.stderr)

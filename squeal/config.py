@@ -15,6 +15,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from .checks import STIFFNESS_RATIO_LIMIT
 from .errors import ConfigError, nearest
 
 __all__ = ["Key", "SCHEMA", "load_config", "default_config", "paper_case", "plate_from_config", "disc_from_config"]
@@ -54,12 +55,15 @@ SCHEMA: dict[str, dict[str, Key]] = {
     "disc": {
         "model": Key(str, "plate", "disc model: Kirchhoff plate (Bessel), Mindlin thick plate, or axisymmetric solid",
                      choices=("plate", "mindlin", "axisymmetric")),
-        "inner_radius": _f(0.045, "a, inner radius (m)", 0.0, None, open_low=True),
-        "outer_radius": _f(0.133, "b, outer radius (m)", 0.0, None, open_low=True),
-        "thickness": _f(0.012, "h, thickness (m)", 0.0, None, open_low=True),
-        "youngs_modulus": _f(1.2e11, "E (Pa)", 0.0, None, open_low=True),
+        "inner_radius": _f(0.045, "a, inner radius (m); 0.01 b <= a < b (see DISC_RATIOS)", 0.0, None, open_low=True),
+        "outer_radius": _f(0.133, "b, outer radius (m); 1 mm to 10 m: a brake disc (the largest, of wind turbines and "
+                           "mining trucks, are ~1 m)", 1e-3, 10.0),
+        "thickness": _f(0.012, "h, thickness (m); 0.001 b <= h <= b (see DISC_RATIOS)", 0.0, None, open_low=True),
+        "youngs_modulus": _f(1.2e11, "E (Pa); 1e5 (soft elastomers) to 1e13: no real solid is stiffer than diamond "
+                             "(1.2e12 Pa)", 1e5, 1e13),
         "poissons_ratio": _f(0.211, "nu", -1.0, 0.5, open_low=True, open_high=True),
-        "density": _f(7200.0, "rho (kg/m^3)", 0.0, None, open_low=True),
+        "density": _f(7200.0, "rho (kg/m^3); 1 (the lightest aerogels) to 3e4: no element is denser than osmium "
+                      "(22,590 kg/m^3)", 1.0, 3e4),
         "damping_ratio": _f(0.0, "modal damping ratio xi of the disc", 0.0, 1.0),
         "nodal_circles": Key(list, [0], "k values retained", item=int, low=0, high=20),
         "max_nodal_diameters": Key(int, 9, "modes l = -L..L retained", low=0, high=60),
@@ -124,6 +128,64 @@ SCHEMA: dict[str, dict[str, Key]] = {
 }
 
 
+#: Ratios of the [disc] dimensions checked at load, (low, high) inclusive, with their reasons.
+DISC_RATIOS = {
+    # the Bessel Y_l, K_l terms of the annular plate grow as (beta a)^-l: at a/b = 1e-3 they overflow
+    # double precision for the l <= 60 the schema allows (measured; 1e-2 works), and a brake disc sits
+    # on a hub of a/b ~ 0.2-0.5
+    "inner_radius / outer_radius": (0.01, 1.0),
+    # thinner than b/1000 is a foil (bending stiffness D ~ h^3 vanishes), thicker than b a cylinder:
+    # neither is a disc that the plate and disc models describe
+    "thickness / outer_radius": (1e-3, 1.0),
+}
+
+#: Absolute bound (N/m or N m/rad) of a [springs] value, checked at load before anything is built:
+#: the stiffest connection inside a brake-sized (<= 1 m) assembly of the stiffest solid
+#: (E ~ 1.2e12 Pa) is E L ~ 1e12, and 1e15 leaves three decades for penalty-type rigid links.
+#: The model's own stiffness scale bounds the values further once the stationary model is read
+#: (:data:`squeal.checks.STIFFNESS_RATIO_LIMIT`, ``StationaryModel.check_spring_values``).
+SPRING_LIMIT = 1e15
+
+
+def _cross_check(cfg: dict, path: str) -> None:
+    """Checks that relate several keys, at load and before any computation (*path* names the file)."""
+    d = cfg["disc"]
+    a, b, h, E = d["inner_radius"], d["outer_radius"], d["thickness"], d["youngs_modulus"]
+    if a >= b:
+        raise ConfigError(f"{path}: [disc] inner_radius = {a:g} m must be < outer_radius = {b:g} m")
+    for ratio, value in (("inner_radius / outer_radius", a / b), ("thickness / outer_radius", h / b)):
+        lo, hi = DISC_RATIOS[ratio]
+        if not lo <= value <= hi:
+            raise ConfigError(f"{path}: [disc] {ratio} = {value:.3g} is outside [{lo:g}, {hi:g}] "
+                              f"({'a hub of 1 % of the disc radius or more' if ratio.startswith('inner') else 'a disc, neither a foil nor a cylinder'})")
+    D = E * h**3 / (12.0 * (1.0 - d["poissons_ratio"] ** 2))
+    scales = {"translational_stiffness": (D / b**3, "D / b^3"), "rotational_stiffness": (D / b, "D / b")}
+    for name in ("hub_axial_stiffness", "hub_radial_stiffness", "hub_tangential_stiffness"):
+        scales[name] = (E * h / b, "E h / b")
+    if d["inner_edge"] == "elastic":
+        for name, (scale, text) in scales.items():
+            if d[name] > STIFFNESS_RATIO_LIMIT * scale:
+                raise ConfigError(
+                    f"{path}: [disc] {name} = {d[name]:g} is above {STIFFNESS_RATIO_LIMIT:.3g} x the disc's own {text} = "
+                    f"{STIFFNESS_RATIO_LIMIT * scale:.3g}: as stiff as a clamp to 1e-8, beyond it only rounding error grows; "
+                    "use inner_edge = 'clamped'")
+    springs = cfg.get("springs", {})
+    st = cfg["stationary"]
+    for name, value in springs.items():
+        if st["model"] != "import" and name in ("pad_modulus", "friction_layer_factor"):
+            _check_value(path, "springs", name, SCHEMA["stationary"][name], value)  # the [stationary] key's range
+        elif value > SPRING_LIMIT:
+            raise ConfigError(f"{path}: [springs] {name} = {value:g} is above {SPRING_LIMIT:g} N/m (or N m/rad): stiffer "
+                              "than any connection in a brake-sized assembly of the stiffest solid (E L ~ 1e12)")
+    if springs:
+        from .analysis import declared_springs
+
+        valid = declared_springs(cfg)
+        for name in springs if valid is not None else ():
+            if name not in valid:
+                raise ConfigError(f"{path}: [springs] unknown stiffness '{name}'{nearest(name, valid)}; valid: {list(valid)}")
+
+
 def _propensity(check: str, where: str, value):
     from .propensity import spec
 
@@ -172,7 +234,7 @@ def _check_value(path: str, section: str, name: str, key: Key, value: Any) -> An
     lo_bad = key.low is not None and (value < key.low or (key.open_low and value == key.low))
     hi_bad = key.high is not None and (value > key.high or (key.open_high and value == key.high))
     if lo_bad or hi_bad:
-        raise ConfigError(f"{where} = {value} is out of range {key.range_text()}")
+        raise ConfigError(f"{where} = {value} is out of range {key.range_text()}: {key.doc}")
     return value
 
 
@@ -196,6 +258,8 @@ def validate(raw: dict, path: str = "<config>", schema: dict = SCHEMA) -> dict:
             if name not in keys:
                 raise ConfigError(f"{path}: unknown key '{name}' in [{section}]{nearest(name, keys)}")
             out[section][name] = _check_value(path, section, name, keys[name], value)
+    if schema is SCHEMA:
+        _cross_check(out, path)
     return out
 
 
@@ -203,11 +267,10 @@ def load_config(path: str | Path | None) -> dict:
     """Read and validate a TOML configuration file; ``None`` gives :func:`default_config`."""
     if path is None:
         return default_config()
+    from .textfile import read_text
+
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(f"{p}: cannot read configuration ({exc.strerror})") from None
+    text = read_text(p, error=ConfigError, what="configuration")  # UTF-8, with or without a BOM
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

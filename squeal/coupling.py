@@ -1,6 +1,6 @@
 """The moving-load coupling of disc and stationary parts: Eq. 24 assembled as parametric terms.
 
-Conventions follow ``docs/formulation.md`` of the project (restating the paper):
+Conventions follow ``docs/formulation.md`` (sections 'Conventions', 'Friction signs', 'Eq. 24 in compact form'):
 
 * ground-fixed cylindrical axes, disc spinning at Omega about +z, disc-frame angle
   phi = theta - Omega t;
@@ -8,7 +8,8 @@ Conventions follow ``docs/formulation.md`` of the project (restating the paper):
 * friction on the pad: f_theta,i = mu~_i p_i with mu~_i = d s_i mu_i, d = sign(Omega);
 * ``S(i, m)``: the disc's normal surface displacement of mode m at contact i (Eq. 18);
   ``S' = S + diag(mu~) U`` with U the tangential surface displacement, so that the friction
-  couple of both pads adds up (the printed Eq. 10 makes them cancel; see formulation.md);
+  couple of both pads adds up (the printed Eq. 10 makes them cancel; see docs/formulation.md,
+  section 'The friction couple');
 * ``xi = [u_p, v_p, y, x_o]``, ``x = T xi`` (``w_p = S y``, Eq. 23), and the row operator
   ``L = [P_u; P_v - diag(mu~) P_w; S'^H P_w; P_o]``::
 

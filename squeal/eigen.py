@@ -27,7 +27,7 @@ from .parametric import OperatingPoint
 from .system import SecondOrderSystem, _dense
 
 __all__ = ["Spectrum", "solve_pencil", "solve_pencil_scaled", "solve_standard", "spectrum", "noise_index",
-           "backward_errors", "condition_numbers"]
+           "backward_errors", "condition_numbers", "companion_attainable_accuracy"]
 
 
 def noise_index(lam: np.ndarray) -> np.ndarray:
@@ -180,6 +180,24 @@ def condition_numbers(system: SecondOrderSystem, lam, X, Y) -> np.ndarray:
         den = abs(l) * abs(y.conj() @ ((2 * l) * M + C) @ x)
         out[j] = np.inf if den == 0 else w[j] * np.linalg.norm(x) * np.linalg.norm(y) / den
     return out
+
+
+def companion_attainable_accuracy(system: SecondOrderSystem) -> tuple[np.ndarray, np.ndarray]:
+    """(lambda, eps * kappa / |lambda|) of the balanced companion matrix that :func:`solve_standard` uses.
+
+    kappa of a simple eigenvalue of the balanced companion ``S_b`` from its left and right
+    vectors, ``||S_b|| ||x|| ||y|| / |y^H x|`` (LAPACK dgeev balances as here): the relative
+    accuracy a backward-stable solve can attain for each eigenvalue. All 2n eigenvalues.
+    """
+    M, C, K = (_dense(a) for a in (system.M, system.C, system.K))
+    n = M.shape[0]
+    S = np.zeros((2 * n, 2 * n), dtype=np.result_type(M, C, K, float))
+    S[:n, n:] = np.eye(n)
+    S[n:] = -np.linalg.solve(M, np.hstack([K, C]))
+    Sb, _ = scipy.linalg.matrix_balance(S)
+    lam, W, V = scipy.linalg.eig(Sb, left=True, right=True)
+    kappa = np.linalg.norm(Sb, 2) * np.linalg.norm(W, axis=0) * np.linalg.norm(V, axis=0) / np.abs(np.sum(W.conj() * V, axis=0))
+    return lam, np.finfo(float).eps * kappa / np.abs(lam)
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import difflib
 from collections.abc import Iterable
 
-__all__ = ["SquealError", "ParameterError", "ConfigError", "MeasurementError", "nearest"]
+__all__ = ["SquealError", "ParameterError", "ConfigError", "MeasurementError", "OutputError", "nearest"]
 
 
 class SquealError(ValueError):
@@ -27,6 +27,10 @@ class ConfigError(SquealError):
 
 class MeasurementError(SquealError):
     """A measurement file breaks the format of the measurement-set CSV."""
+
+
+class OutputError(SquealError):
+    """An output path cannot be written (a folder where a file is wanted, no permission, disk full)."""
 
 
 def nearest(name: str, choices: Iterable[str]) -> str:

@@ -276,7 +276,7 @@ def build_from_config(cfg: dict, path, *, n_outputs: int = 20, model_name: str =
     """
     import time
 
-    from fmu.build import build_fmu
+    from fmu.build import _model_identifier, build_fmu
 
     from .analysis import build_model
 
@@ -288,6 +288,7 @@ def build_from_config(cfg: dict, path, *, n_outputs: int = 20, model_name: str =
         raise ParameterError(f"the FMU path must end in .fmu but found '{path}'")
     if fmi_version not in (2, 3):
         raise ParameterError(f"fmi_version must be 2 or 3 but found {fmi_version!r}")
+    _model_identifier(model_name)
     t0 = time.perf_counter()
     if model is None:
         model = build_model(cfg, projected=True, progress=say)

@@ -85,11 +85,10 @@ class MeasurementSet:
 
 def read_measurements(path: str | Path) -> MeasurementSet:
     """Read a measurement CSV (see ``docs`` of the format); refuse anything malformed."""
+    from .textfile import read_text
+
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise MeasurementError(f"{p}: cannot read measurements ({exc.strerror})") from None
+    text = read_text(p, error=MeasurementError, what="measurements")  # UTF-8; a BOM (spreadsheets write one) is dropped
     lines = [(i + 1, s) for i, s in enumerate(text.splitlines()) if s.strip() and not s.lstrip().startswith("#")]
     if not lines:
         raise MeasurementError(f"{p}: no header line")

@@ -1,4 +1,4 @@
-"""Minimal models with closed-form answers, for verification (formulation.md, ladder step 4)."""
+"""Minimal models with closed-form answers, for verification (docs/formulation.md, 'The 2-DOF model')."""
 
 from __future__ import annotations
 

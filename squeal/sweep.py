@@ -8,7 +8,6 @@ identity and its sign of sigma.
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import math
 import multiprocessing
@@ -24,8 +23,9 @@ from .eigen import Spectrum, noise_index, solve_standard, spectrum
 from .errors import ParameterError
 from .io import atomic_write, write_json
 from .parametric import ParametricSystem
+from .threads import BLAS_ENV, worker_env
 
-__all__ = ["Sweep", "sweep", "track", "mac"]
+__all__ = ["Sweep", "sweep", "track", "mac", "die_with_parent"]
 
 
 def mac(A: np.ndarray, B: np.ndarray) -> np.ndarray:
@@ -149,30 +149,51 @@ def _solve_points(system: ParametricSystem, points, band, solver):
     return out
 
 
-_POOL_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+_POOL_ENV = BLAS_ENV
 
 
-@contextlib.contextmanager
 def one_blas_thread_env():
-    """Within the block, processes spawned inherit one BLAS/OpenMP thread each (restored after)."""
-    saved = {k: os.environ.get(k) for k in _POOL_ENV}
-    try:
-        for k in _POOL_ENV:
-            os.environ[k] = "1"
-        yield
-    finally:
-        for k, v in saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
+    """Within the block, processes spawned inherit one BLAS/OpenMP thread each (:func:`squeal.threads.worker_env`)."""
+    return worker_env(1)
+
+
+def die_with_parent(parent_pid: int) -> None:
+    """Worker-process initializer: end this process when the process *parent_pid* ends, even by SIGKILL.
+
+    On Linux ``prctl(PR_SET_PDEATHSIG, SIGTERM)`` (the kernel signals the worker when the thread
+    that spawned it exits; pools spawn from the calling thread); everywhere a daemon thread that
+    checks ``os.getppid()`` every second (a worker whose parent died is re-parented) and exits.
+    """
+    import signal
+    import sys
+    import threading
+    import time
+
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM), 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent_pid:  # the parent died before prctl took effect
+        os._exit(1)
+
+    def watch():
+        while True:
+            time.sleep(1.0)
+            if os.getppid() != parent_pid:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="squeal-parent-watchdog", daemon=True).start()
 
 
 def _map_parallel(fn, chunks, workers, progress):
     """Run fn(chunk) over *chunks* in *workers* spawned processes with one BLAS thread each."""
     with one_blas_thread_env():
         ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=die_with_parent,
+                                 initargs=(os.getpid(),)) as pool:
             futures = [pool.submit(fn, *c) for c in chunks]
             results = []
             for i, f in enumerate(futures, start=1):

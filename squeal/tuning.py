@@ -155,6 +155,11 @@ def fit_disc(
     k = disc.nodal_circles.astype(int)
     l = disc.nodal_diameters.astype(int)
     fm = disc.frequency_hz
+    distinct = len(set(zip(k.tolist(), np.abs(l).tolist())))
+    if distinct < len(DEFAULT_BOUNDS):  # fewer equations than unknowns: no unique fit, no standard errors
+        raise MeasurementError(f"{measurements.path}: {len(disc)} disc_mode row(s) of {distinct} distinct mode(s) "
+                               f"(k, |l|) for {len(DEFAULT_BOUNDS)} parameters ({', '.join(DEFAULT_BOUNDS)}); "
+                               f"the fit needs at least {len(DEFAULT_BOUNDS)} distinct labelled modes")
 
     def residual(x):
         try:

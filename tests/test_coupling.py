@@ -1,4 +1,4 @@
-"""The moving-load eigenanalysis against limits and independent solves (formulation.md ladder, step 3-4)."""
+"""The moving-load eigenanalysis against limits and independent solves (docs/formulation.md, ladder rungs 3-4)."""
 
 import numpy as np
 import pytest

@@ -21,7 +21,7 @@ from squeal.minimal import two_dof
 from squeal.propensity import (DaskExecutor, Distribution, LocalExecutor, PropensitySpec, SerialExecutor,
                                SystemEvaluator, read_stream, run_propensity)
 
-# the 2-DOF mode-coupling model of formulation.md, ladder step 4 (squeal.minimal.two_dof defaults)
+# the 2-DOF mode-coupling model of docs/formulation.md, section 'The 2-DOF model' (squeal.minimal.two_dof defaults)
 M, K11, K22, K12, K3 = 1.0, 1.0e6, 1.3e6, 2.0e5, 1.0e6
 MU_C = ((K11 - K22) ** 2 + 4 * K12**2) / (4 * K12 * K3)  # closed-form flutter threshold, written out here
 F_FLUTTER_HZ = math.sqrt((K11 + K22) / 2 / M) / (2 * math.pi)  # ~171 Hz: the coalescence frequency

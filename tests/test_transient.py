@@ -1,4 +1,4 @@
-"""Time-domain verification (formulation.md ladder, steps 5-6) and the nonlinear contact extension.
+"""Time-domain verification (docs/formulation.md, ladder rungs 5-6) and the nonlinear contact extension.
 
 The estimators see only the sampled records; the prediction chooses the excitation (the real
 part of the mode's eigenvector), the span and the sampling.

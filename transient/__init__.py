@@ -1,4 +1,4 @@
-"""transient: time-domain verification of the moving-load squeal analysis (ladder steps 5-6).
+"""transient: time-domain verification of the moving-load squeal analysis (docs/formulation.md, ladder rungs 5-6).
 
 * :func:`simulate` / :func:`simulate_system`: integrate Eq. 24 (the first-order pencil of the
   eigen solve) from a given state with ``solve_ivp`` (or exact ``expm`` stepping);

@@ -1,9 +1,10 @@
-"""The original, untransformed equations in the disc frame (ladder step 6).
+"""The original, untransformed equations in the disc frame (docs/formulation.md, ladder rung 6).
 
 Nothing of Eq. 19-24 is used here: the disc is described by its own modal coordinates q(t)
 (disc frame, no ``q = diag(e^{i l Omega t}) y``), and the contact points move over it.
 
-Equations (formulation.md; d = sign Omega, mu~_i = d s_i mu_i, P_* select stationary DOFs)::
+Equations (docs/formulation.md, section 'Disc equations in the disc frame'; d = sign Omega,
+mu~_i = d s_i mu_i, P_* select stationary DOFs)::
 
     M x'' + C x' + K x = P_w^T p + P_v^T diag(mu~) p            stationary, with friction
     q'' + diag(2 xi omega) q' + diag(omega^2) q = -E(t) S'^H p   disc, E(t) = diag(e^{i l Omega t})

@@ -1,4 +1,4 @@
-"""Time integration of the assembled moving-load system, Eq. 24 (ladder step 5).
+"""Time integration of the assembled moving-load system, Eq. 24 (docs/formulation.md, ladder rung 5).
 
 The state is ``z = [xi, xi']`` and ``B z' = -A z`` with (A, B) from
 :meth:`squeal.system.SecondOrderSystem.to_first_order`, exactly the pencil the eigen solver

@@ -1,4 +1,4 @@
-"""``verify``: predicted unstable modes against time integration (ladder steps 5 and 6).
+"""``verify``: predicted unstable modes against time integration (docs/formulation.md, ladder rungs 5-6).
 
 For each of the top predicted unstable modes (largest noise index above the threshold):
 
@@ -37,7 +37,7 @@ from .estimate import EnvelopeFit, ModeEstimate, envelope_fit, estimate_mode
 from .integrate import Limits, Response
 from .linear import LinearModel, mode_state, simulate
 
-__all__ = ["ModeCheck", "VerificationResult", "verify", "plot_verification", "span_for"]
+__all__ = ["ModeCheck", "VerificationResult", "verify", "check_arguments", "plot_verification", "span_for"]
 
 
 @dataclass(frozen=True)
@@ -163,6 +163,17 @@ def span_for(eigenvalue: complex, *, growth: float = 1.0, min_cycles: float = 40
     return t, period / samples_per_period
 
 
+def check_arguments(top, noise_index_threshold=0.0, disc_frame_cycles=None,
+                    names=("top", "noise_index_threshold", "disc_frame_cycles")) -> None:
+    """Refuse bad arguments of :func:`verify` (before any model is built); *names* label them in the message."""
+    if disc_frame_cycles is not None and not (math.isfinite(float(disc_frame_cycles)) and disc_frame_cycles >= 5):
+        raise TransientError(f"{names[2]} must be a number of periods >= 5 but found {disc_frame_cycles}")
+    if not (isinstance(top, (int, np.integer)) and not isinstance(top, bool) and top >= 1):
+        raise TransientError(f"{names[0]} must be an integer >= 1 but found {top!r}")
+    if not math.isfinite(float(noise_index_threshold)):
+        raise TransientError(f"{names[1]} must be finite but found {noise_index_threshold}")
+
+
 def verify(brake, point, *, top: int = 3, noise_index_threshold: float = 0.0, band_hz=None, disc=None, damping=None,
            disc_frame: bool = True, stable: str = "error", growth: float = 1.0, min_cycles: float = 40,
            max_cycles: float = 300, samples_per_period: int = 16, method: str = "auto", rtol: float = 1e-10,
@@ -203,15 +214,10 @@ def verify(brake, point, *, top: int = 3, noise_index_threshold: float = 0.0, ba
         (~130 kHz on the reference brake: ~1e5 steps per 10 ms), not by the mode under test.
     """
     start = time.perf_counter()
-    if disc_frame_cycles is not None and not (math.isfinite(float(disc_frame_cycles)) and disc_frame_cycles >= 5):
-        raise TransientError(f"disc_frame_cycles must be a number of periods >= 5 but found {disc_frame_cycles}")
-    if not (isinstance(top, (int, np.integer)) and top >= 1):
-        raise TransientError(f"top must be an integer >= 1 but found {top!r}")
+    check_arguments(top, noise_index_threshold, disc_frame_cycles)
     if stable not in ("error", "least_damped"):
         raise TransientError(f"stable must be 'error' or 'least_damped' but found '{stable}'")
     thr = float(noise_index_threshold)
-    if not math.isfinite(thr):
-        raise TransientError(f"noise_index_threshold must be finite but found {noise_index_threshold}")
     if spectral_filter not in ("auto", "band", "none"):
         raise TransientError(f"spectral_filter must be 'auto', 'band' or 'none' but found '{spectral_filter}'")
     system = brake.system.at(point)

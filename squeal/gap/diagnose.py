@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -251,26 +252,59 @@ class DiagnosisResult:
         return result_json(self)
 
 
-class _Fitter:
-    """Cached evaluations of one effect on top of a background, and 1-D fits on subsets of rows."""
+def _row_sets(n: int, folds) -> list[np.ndarray]:
+    """The fitted row sets: each fold's training rows, then all rows."""
+    sets = []
+    for test in folds:
+        train = np.ones(n, dtype=bool)
+        train[test] = False
+        sets.append(train)
+    return sets + [np.ones(n, dtype=bool)]
 
-    def __init__(self, obs, evaluator: Evaluator, eff: Effect | None, cap: float):
+
+class _Fitter:
+    """Cached evaluations of one effect on top of a background, and 1-D fits on fixed sets of rows.
+
+    Every parameter value's weighted sums of squares over each row set are kept (the grid is
+    shared by all fits), its full :class:`Evaluation` only for the last :attr:`KEEP` values, so the
+    memory does not grow with rows x evaluations.
+    """
+
+    KEEP = 8
+
+    def __init__(self, obs, evaluator: Evaluator, eff: Effect | None, cap: float, row_sets=()):
         self.obs, self.ev, self.eff, self.cap = obs, evaluator, eff, cap
-        self._memo: dict = {}
+        self.row_sets = list(row_sets) or [np.ones(len(obs), dtype=bool)]
+        self._sums: dict = {}
+        self._recent: OrderedDict = OrderedDict()
 
     def __call__(self, x: float | None) -> Evaluation:
         key = None if x is None else round(float(x), 12)
-        if key not in self._memo:
-            self._memo[key] = evaluate(self.obs, self.ev(x), self.cap)
-        return self._memo[key]
+        ev = self._recent.get(key)
+        if ev is None:
+            ev = evaluate(self.obs, self.ev(x), self.cap)
+            self._recent[key] = ev
+            if len(self._recent) > self.KEEP:
+                self._recent.popitem(last=False)
+            self._sums.setdefault(key, [float(ev.sq[r].sum()) for r in self.row_sets])
+        else:
+            self._recent.move_to_end(key)
+        return ev
 
-    def fit(self, rows: np.ndarray) -> float:
+    def _ssq(self, x: float, which: int) -> float:
+        key = round(float(x), 12)
+        if key not in self._sums:
+            self(x)
+        return self._sums[key][which]
+
+    def fit(self, which: int) -> float:
+        """Best x over the row set *which* (an index into ``row_sets``)."""
         lo, hi = self.eff.parameter.bounds_x
         xs = np.linspace(lo, hi, _GRID)
-        s = np.array([self(x).sq[rows].sum() for x in xs])
+        s = np.array([self._ssq(x, which) for x in xs])
         j = int(np.argmin(s))
         a, b = xs[max(j - 1, 0)], xs[min(j + 1, xs.size - 1)]
-        res = scipy.optimize.minimize_scalar(lambda x: self(x).sq[rows].sum(), bounds=(a, b), method="bounded",
+        res = scipy.optimize.minimize_scalar(lambda x: self._ssq(x, which), bounds=(a, b), method="bounded",
                                              options={"xatol": 1e-5 * (hi - lo), "maxiter": 40})
         return float(res.x) if res.fun < s[j] else float(xs[j])
 
@@ -308,7 +342,7 @@ class _Fitter:
 
 
 def _folds(n: int, folds: int, seed: int) -> list[np.ndarray]:
-    K = max(2, min(int(folds), n))
+    K = min(int(folds), n)  # folds >= 2 and n >= 3 are checked by diagnose
     order = np.random.default_rng(seed).permutation(n)
     return [np.sort(order[i::K]) for i in range(K)]
 
@@ -316,21 +350,18 @@ def _folds(n: int, folds: int, seed: int) -> list[np.ndarray]:
 def _judge(obs, fitter: _Fitter, base: Evaluation, folds, ctx, cap) -> EffectResult:
     eff = fitter.eff
     n = len(obs)
-    all_rows = np.ones(n, dtype=bool)
     held_e = np.empty(n)
     held_es = np.full(n, np.nan)
     held_sq = np.empty(n)
     held_paired = np.zeros(n, dtype=bool)
     fold_values = []
-    for test in folds:
-        train = np.ones(n, dtype=bool)
-        train[test] = False
-        x = fitter.fit(train)
+    for which, test in enumerate(folds):  # the fitter's row sets: each fold's training rows, then all rows
+        x = fitter.fit(which)
         fold_values.append(eff.parameter.from_x(x))
         ev = fitter(x)
         held_e[test], held_es[test], held_sq[test] = ev.e[test], ev.e_sigma_gap[test], ev.sq[test]
         held_paired[test] = ev.pairing.paired[test]
-    x = fitter.fit(all_rows)
+    x = fitter.fit(len(folds))
     full = fitter(x)
     lo, hi = eff.parameter.bounds_x
     tol = 1e-3 * (hi - lo)
@@ -385,7 +416,7 @@ def diagnose(measurements, base: GapModel | None = None, effects=None, folds: in
     effects : iterable of str, optional
         Candidate effect names (default: every library effect that the data can see).
     folds : int
-        Cross-validation folds (K = min(folds, n)).
+        Cross-validation folds, >= 2 (K = min(folds, n)).
     seed : int
         Shuffles the rows into folds.
     progress : callable, optional
@@ -398,6 +429,8 @@ def diagnose(measurements, base: GapModel | None = None, effects=None, folds: in
     DiagnosisResult
     """
     t0 = time.perf_counter()
+    if isinstance(folds, bool) or not isinstance(folds, (int, np.integer)) or folds < 2:
+        raise ParameterError(f"folds must be an integer >= 2 (cross-validation needs two folds) but found {folds!r}")
     base = GapModel.from_config(None) if base is None else base
     obs = base.observations(measurements)
     path = getattr(measurements, "path", "")
@@ -414,6 +447,7 @@ def diagnose(measurements, base: GapModel | None = None, effects=None, folds: in
         raise MeasurementError(f"{path}: nothing to pair: no observation lies within {100 * cap:g} % of a predicted mode "
                                "of the base model (check the kinds and units of the rows)")
     fold_sets = _folds(len(obs), folds, seed)
+    row_sets = _row_sets(len(obs), fold_sets)
     consistent = _chi2_consistent(obs, base_eval)
     results = []
     notes = [f"{nm}: not tried (the data hold no row it changes)" for nm in skipped] if effects is not None else []
@@ -421,7 +455,7 @@ def diagnose(measurements, base: GapModel | None = None, effects=None, folds: in
     done = 0
     for eff in cands:
         try:
-            fitter = _Fitter(obs, Evaluator(ctx, eff), eff, cap)
+            fitter = _Fitter(obs, Evaluator(ctx, eff), eff, cap, row_sets)
             results.append((_judge(obs, fitter, base_eval, fold_sets, ctx, cap), fitter))
         except (ImportError, ParameterError) as exc:
             notes.append(f"{eff.name}: not evaluated ({exc})")
@@ -443,7 +477,7 @@ def diagnose(measurements, base: GapModel | None = None, effects=None, folds: in
                 # an effect on the brake on top of a winner on the brake needs new spectra: a coarser table
                 grid = (max(5, eff.table_points // 2) if ctx.has_brake and eff.on_brake and EFFECTS[w.name].on_brake
                         else None)
-                fitter = _Fitter(obs, Evaluator(ctx, eff, [(EFFECTS[w.name], w.x)], grid=grid), eff, cap)
+                fitter = _Fitter(obs, Evaluator(ctx, eff, [(EFFECTS[w.name], w.x)], grid=grid), eff, cap, row_sets)
                 sub.append(_judge(obs, fitter, after_eval, fold_sets, ctx, cap))
             except (ImportError, ParameterError) as exc:
                 notes.append(f"{eff.name} on top of {w.name}: not evaluated ({exc})")

@@ -4,7 +4,10 @@ Table IV comparison, Sobol' indices, JSON and PNG output.
 Probability of squeal in a band: the fraction of samples with at least one unstable mode
 (sigma > 0) whose frequency lies in the band, over the independent rows of the design (all rows,
 or Saltelli's base rows A and B; see :mod:`squeal.propensity.spec`), failed samples excluded
-(and counted in ``failures``). The interval is Clopper-Pearson (exact binomial, conservative) at
+(and counted in ``failures``). A run with failed samples is *incomplete*: the evaluated samples
+are no random sample of the inputs, so :meth:`PropensityResult.summary` withholds the statistics
+and the JSON says ``"complete": false`` (``squeal propensity`` then exits with status 2; resume
+the run to try the failed samples again). The interval is Clopper-Pearson (exact binomial, conservative) at
 ``spec.confidence``.
 
 Sobol' indices (SALib, first order S1 and total ST, bootstrap intervals) are computed for the
@@ -132,6 +135,13 @@ class PropensityResult:
             raise ParameterError(f"PropensityResult.unstable: expected {n} rows but found {len(self.unstable)}")
 
     @property
+    def complete(self) -> bool:
+        """Every sample was evaluated. Otherwise the probabilities are over the evaluated samples
+        only, which are no random sample of the inputs (failures cluster where the model is
+        singular or the solver struggles), so :meth:`summary` withholds them."""
+        return not self.failures
+
+    @property
     def probabilities(self) -> np.ndarray:
         """P(at least one unstable mode) per band (base rows)."""
         return np.array([b["probability"] for b in self.bands])
@@ -139,7 +149,8 @@ class PropensityResult:
     def to_dict(self, samples: bool = False) -> dict:
         d = {"hash": self.run_hash, "design": self.design.kind, "rows": self.design.n_rows,
              "n_base": self.design.n_base, "samples_requested": self.n_samples, "seed": self.seed,
-             "evaluated": int(self.ok.sum()), "failed": len(self.failures), "resumed": self.resumed,
+             "evaluated": int(self.ok.sum()), "failed": len(self.failures), "complete": self.complete,
+             "resumed": self.resumed,
              "executor": self.executor, "seconds": self.seconds, "spec": self.spec.to_dict(),
              "bands": list(self.bands), "any_band": self.any_band, "outside_bands": self.outside_bands,
              "noise_index": self.noise_index, "sobol": self.sobol, "failures": list(self.failures)}
@@ -163,6 +174,12 @@ class PropensityResult:
                  + (f"; {self.executor}, {self.seconds.get('evaluation', 0):.1f} s" if self.executor else "")]
         lines.append("inputs: " + "; ".join(f"{d.name} {d.kind}({', '.join(f'{k} {v:g}' for k, v in d.to_dict().items() if k != 'distribution' and v is not None)})"
                                           for d in s.inputs))
+        if not self.complete:
+            lines.append(f"\nINCOMPLETE: {len(self.failures)} of {self.design.n_rows} samples failed; no probabilities, "
+                         "noise-index quantiles or Sobol' indices are reported (the evaluated samples are no random "
+                         "sample of the inputs). Fix the cause and continue the run: failed samples are tried again.")
+            lines += [f"failed sample {f['index']} after {f['attempts']} attempts: {f['error']}" for f in self.failures]
+            return "\n".join(lines)
         lines.append(f"\nP(at least one unstable mode) per band, {conf} Clopper-Pearson interval"
                      + (f"; Table IV bands + {s.shift_hz:g} Hz (squeal was observed in each)" if s.table4 else "") + ":")
         lines.append(f"{'band':>16} {'P':>7} {'interval':>17} {'unstable/n':>11} {'alpha p50':>10} {'alpha p95':>10}"

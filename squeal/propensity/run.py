@@ -48,9 +48,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ParameterError, SquealError, nearest
-from ..sweep import one_blas_thread_env
-from .spec import FIXED_INPUTS, Design, PropensitySpec, design
+from ..errors import OutputError, ParameterError, SquealError, nearest
+from ..sweep import die_with_parent, one_blas_thread_env
+from .spec import FIXED_INPUTS, Design, PropensitySpec, check_support, design
 
 __all__ = ["SystemEvaluator", "brake_evaluator", "LocalExecutor", "DaskExecutor", "SerialExecutor",
            "evaluate_sample", "read_stream", "FORMAT_VERSION"]
@@ -183,7 +183,9 @@ def evaluate_sample(evaluator: Callable, index: int, values: dict, report_band_h
 _WORKER: dict = {}
 
 
-def _init_worker(evaluator):
+def _init_worker(evaluator, parent_pid=None):
+    if parent_pid is not None:
+        die_with_parent(parent_pid)  # a SIGKILLed run leaves no workers behind
     _WORKER["evaluator"] = evaluator
 
 
@@ -225,7 +227,7 @@ class LocalExecutor:
         with one_blas_thread_env():
             ctx = multiprocessing.get_context("spawn")
             with ProcessPoolExecutor(self.workers, mp_context=ctx, initializer=_init_worker,
-                                     initargs=(evaluator,)) as pool:
+                                     initargs=(evaluator, os.getpid())) as pool:
                 chunks = iter(chunks)
                 pending = set()
                 # keep 2 chunks per worker in flight: streaming without queueing the whole run
@@ -390,6 +392,9 @@ def run_propensity(model_or_evaluator, spec: PropensitySpec, n_samples: int, *, 
                              f"not {type(evaluator).__name__}")
     if hasattr(evaluator, "check"):
         evaluator.check(spec.names)
+    if isinstance(evaluator, SystemEvaluator):  # its inputs are a brake's: mu >= 0, stiffness > 0, ...
+        for d in spec.inputs:
+            check_support(d)
     t0 = time.perf_counter()
     des: Design = design(spec, n_samples, seed)
     fp = model_fingerprint if model_fingerprint is not None else str(getattr(evaluator, "fingerprint", "")
@@ -431,8 +436,12 @@ def run_propensity(model_or_evaluator, spec: PropensitySpec, n_samples: int, *, 
                 for rec in part:
                     records[rec["index"]] = rec
                     if fh is not None:
-                        fh.write(json.dumps(rec) + "\n")
-                        fh.flush()
+                        try:
+                            fh.write(json.dumps(rec) + "\n")
+                            fh.flush()
+                        except OSError as exc:
+                            raise OutputError(f"cannot write {out}: {exc.strerror or exc}; the samples before are "
+                                              "in it, continue with --resume") from None
                 done += len(part)
                 if progress:
                     progress(done, des.n_rows)

@@ -34,7 +34,7 @@ import numpy as np
 from ..errors import ConfigError, ParameterError, nearest
 
 __all__ = ["Distribution", "PropensitySpec", "Design", "DISTRIBUTIONS", "SAMPLINGS", "FIXED_INPUTS",
-           "check_inputs", "check_bands", "spec_from_config", "design"]
+           "check_inputs", "check_bands", "spec_from_config", "design", "ALLOWED_LOW", "check_support"]
 
 #: Distribution kinds and their keys (required, optional).
 DISTRIBUTIONS = {
@@ -45,6 +45,37 @@ DISTRIBUTIONS = {
 SAMPLINGS = ("random", "sobol", "halton")
 #: Inputs of every brake evaluator besides its stiffness terms (dimensionless, rad/s, ratios).
 FIXED_INPUTS = ("mu", "omega", "stationary_damping_ratio", "disc_damping_ratio")
+
+#: Values each input may take: (low, low included, what it is). Omega may take any finite value
+#: (its sign is the sense of rotation); every other name is a stiffness term (N/m, N m/rad, Pa,
+#: or the dimensionless friction-layer factor), which must be > 0: 0 removes the joint or the
+#: material and leaves a singular stiffness.
+ALLOWED_LOW = {
+    "mu": (0.0, True, "a friction coefficient"),
+    "omega": (-math.inf, False, "a disc speed (rad/s)"),
+    "stationary_damping_ratio": (0.0, True, "a damping ratio"),
+    "disc_damping_ratio": (0.0, True, "a damping ratio"),
+}
+_STIFFNESS_LOW = (0.0, False, "a stiffness term")
+
+
+def check_support(d: "Distribution") -> None:
+    """Refuse a distribution whose support [low, high] leaves its input's allowed range (:data:`ALLOWED_LOW`).
+
+    The ranges are those of a brake's inputs (:class:`~squeal.propensity.SystemEvaluator`; the
+    ``[propensity.inputs]`` of a configuration); a spec for another evaluator is not checked.
+    Raises :class:`~squeal.errors.ParameterError` ``"input 'mu': ..."`` (a sample outside the
+    range would fail at run time and drop out of the probabilities).
+    """
+    low, closed, what = ALLOWED_LOW.get(d.name, _STIFFNESS_LOW)
+    if low == -math.inf or d.low > low or (closed and d.low == low) or (d.kind == "lognormal" and low <= 0):
+        return
+    need = f"{'>=' if closed else '>'} {low:g}"
+    hint = ("give a low bound" if d.kind != "uniform" else "raise low") + f" {need}"
+    if d.kind != "lognormal" and not closed:
+        hint += " (or use a lognormal distribution)"
+    raise ParameterError(f"input '{d.name}': {what} must be {need} but the {d.kind} distribution reaches "  # (lognormal: > 0)
+                         f"{d.low:g}; {hint}")
 
 
 @dataclass(frozen=True)
@@ -173,6 +204,7 @@ def check_inputs(where: str, table) -> dict:
         vals = {k: _number(w, k, entry[k]) for k in req + opt if k in entry}
         try:
             d = Distribution(name, kind, vals[req[0]], vals[req[1]], vals.get("low", -math.inf), vals.get("high", math.inf))
+            check_support(d)
         except ParameterError as exc:
             raise ConfigError(f"{w} {str(exc).split(': ', 1)[1]}") from None
         out[name] = d.to_dict()
@@ -373,12 +405,11 @@ def spec_from_config(cfg: dict, valid_names=None) -> PropensitySpec:
     p = cfg["propensity"]
     where = cfg.get("_path", "configuration")
     inputs = p["inputs"] or DEFAULT_INPUTS
-    if valid_names is None and cfg["stationary"]["model"] == "reference":
-        from ..stationary.brake import DEFAULT_SPRINGS
+    if valid_names is None:
+        from ..analysis import declared_springs
 
-        valid_names = FIXED_INPUTS + ("friction_layer_factor", "pad_modulus") + tuple(DEFAULT_SPRINGS)
-    elif valid_names is None and isinstance(cfg["stationary"].get("table", {}).get("springs"), dict):
-        valid_names = FIXED_INPUTS + tuple(cfg["stationary"]["table"]["springs"])  # an imported model's springs
+        springs = declared_springs(cfg)
+        valid_names = None if springs is None else FIXED_INPUTS + springs
     if valid_names is not None:
         for name in inputs:
             if name not in valid_names:

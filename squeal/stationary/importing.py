@@ -1,6 +1,6 @@
 """Import and export of a stationary model (pads, calliper, ...) as matrices from an FE code.
 
-The layout is the one of ``shared/docs/stationary-import.md``. A ``[stationary]`` TOML table
+The layout is the one of ``docs/stationary-import.md``. A ``[stationary]`` TOML table
 points at the files, relative to the folder of the configuration file::
 
     [stationary]
@@ -21,7 +21,7 @@ points at the files, relative to the folder of the configuration file::
     [stationary.springs.brake_fluid]   # any number of named spring terms, K = K0 + sum k_j K_j
     matrix = "K_brake_fluid.mtx" # unit-stiffness matrix, same DOFs and format as K
     value = 1.0e6                # k_j, >= 0
-    unit = "N/m"                 # optional, "N/m" (default) or "N m/rad"
+    unit = "N/m"                 # optional, "N/m" (default), "N m/rad", "Pa" or "1" (a factor)
     description = "piston"       # optional
 
 Without ``damping`` the model gets :class:`~squeal.stationary.model.Damping` ``()`` (modal, 0.1 %).
@@ -30,7 +30,7 @@ Files
 -----
 ``M.mtx``, ``K.mtx``, ``C.mtx``, spring matrices
     Matrix Market, real or integer, n x n, coordinate or array, ``general`` or ``symmetric``
-    storage (read with :func:`scipy.io.mmread`).
+    storage (read by a checked parser of its own: every token, the size line and the entry count).
 ``nodes.csv``
     Header ``node,r,theta,z`` (m, rad, m, cylindrical about the disc axis) or ``node,x,y,z`` (m,
     converted to cylindrical), optionally a ``component`` column.
@@ -72,7 +72,11 @@ the line or matrix row: unknown keys (with the nearest valid key), missing files
 entries, sizes that do not match, non-symmetric M, K, C or spring matrices beyond tolerance, M
 not positive definite (one sparse factorisation, :func:`~squeal.stationary.linsolve.positive_definite`),
 contact nodes missing from the DOF map or lacking one of r, theta, z, DOF nodes missing from
-the node table.
+the node table, text that is not UTF-8 (a BOM is accepted), a Matrix Market file cut off or with
+a malformed token (file and line), an entry beyond :data:`~squeal.checks.ENTRY_RATIO_LIMIT`
+(1/eps) x the median diagonal of its matrix, a spring value beyond
+:data:`~squeal.checks.STIFFNESS_RATIO_LIMIT` (1/sqrt(eps)) x the model's stiffness scale.
+:func:`check_contacts_on_disc` checks the contact nodes against the configured disc.
 
 :func:`export_stationary` writes a model in this layout (Matrix Market, ``symmetric`` storage
 when a matrix is exactly symmetric, 17 significant digits, so a round trip is exact) plus a
@@ -95,8 +99,10 @@ import numpy as np
 import scipy.io
 import scipy.sparse as sps
 
+from ..checks import ENTRY_RATIO_LIMIT, stiffness_scale
 from ..errors import ConfigError, ParameterError, nearest
 from .linsolve import positive_definite
+from ..textfile import read_text
 from .model import Contacts, Damping, Nodes, Spring, StationaryModel
 
 __all__ = [
@@ -105,6 +111,7 @@ __all__ = [
     "export_stationary",
     "read_abaqus_matrix",
     "cylindrical_rotation",
+    "check_contacts_on_disc",
     "FORMATS",
     "KEYS",
 ]
@@ -114,6 +121,9 @@ KEYS = ("format", "name", "mass", "stiffness", "damping", "nodes", "dofs", "cont
 #: Values of ``format``.
 FORMATS = ("matrix_market", "abaqus")
 SPRING_KEYS = ("matrix", "value", "unit", "description")
+#: Units of a spring term's value: a stiffness, or (as the reference brake exports them) a modulus
+#: times a per-Pa term ("Pa") and a factor on a term ("1").
+SPRING_UNITS = ("N/m", "N m/rad", "Pa", "1")
 DAMPING_KEYS = ("kind", "ratio", "alpha", "beta", "matrix")
 DOF_AXES = ("xyz", "cylindrical")
 _CYL = ("r", "theta", "z")
@@ -160,10 +170,7 @@ def _read_csv(path: Path) -> tuple[list[str], list[tuple[int, list[str]]]]:
 
     Blank lines and lines starting with ``#`` are skipped.
     """
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise ParameterError(f"{path.name}: not a UTF-8 text file ({exc})") from None
+    text = read_text(path, path.name, ParameterError)  # UTF-8, with or without a BOM (spreadsheets write one)
     header = None
     rows = []
     for lineno, line in enumerate(text.splitlines(), start=1):
@@ -317,24 +324,157 @@ def _check_finite(path: Path, A: sps.coo_matrix, label: _Labels) -> None:
         raise ParameterError(f"{path.name}: non-finite entry {A.data[k]} at {label(A.row[k])}, {label.col(A.col[k])}")
 
 
+#: A number token of a Matrix Market entry (what numpy's parser accepts, nothing else).
+_MM_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|[+-]?(?:nan|inf|infinity)", re.IGNORECASE)
+_MM_FIELDS = ("real", "integer", "double")
+_MM_SYMMETRY = ("general", "symmetric")
+
+
+def _mm_entries(path: Path, start: int):
+    """(line number, stripped text) of the entry lines of a Matrix Market file from line *start* on."""
+    with open(path, encoding="utf-8", errors="replace") as fh:
+        for lineno, line in enumerate(fh, start=1):
+            if lineno < start:
+                continue
+            t = line.strip()
+            if t and not t.startswith("%"):
+                yield lineno, t
+
+
+def _mm_bad_line(path: Path, start: int, ncols: int, what: str) -> None:
+    """Raise for the first entry line that is not *ncols* numbers (the slow path after a parse failure)."""
+    for lineno, t in _mm_entries(path, start):
+        if "\x00" in t:
+            raise ParameterError(f"{path.name} line {lineno}: a binary file (NUL byte); expected Matrix Market text")
+        tokens = t.split()
+        if len(tokens) != ncols:
+            raise ParameterError(f"{path.name} line {lineno}: expected {what} but found '{t[:80]}'")
+        for tok in tokens:
+            if not _MM_NUMBER.fullmatch(tok):
+                raise ParameterError(f"{path.name} line {lineno}: '{tok[:40]}' is not a number (expected {what})")
+
+
+def _mm_line_of(path: Path, start: int, k: int) -> int:
+    """Line number of entry *k* (0-based)."""
+    for i, (lineno, _) in enumerate(_mm_entries(path, start)):
+        if i == k:
+            return lineno
+    return -1
+
+
 def _read_mm(path: Path, n: int, label: _Labels) -> sps.csr_matrix:
+    """Read a real Matrix Market file (coordinate or array, general or symmetric) with every token checked.
+
+    Not :func:`scipy.io.mmread`: its reader takes ``5.0e`` as 5.0 and crashes the process (a
+    segmentation fault) on such a token at the end of the file. The header, the size line and the
+    entry count are checked against each other; every entry is a number (numpy's parser), indices
+    are integers in range; refusals name the file and the line.
+    """
+    import warnings
+
+    from ..textfile import check_text_bytes
+
     try:
-        rows, cols, _, fmt, fld, sym = scipy.io.mminfo(str(path))
-    except Exception as exc:
-        raise ParameterError(f"{path.name}: not a Matrix Market file ({exc})") from None
-    if fld not in ("real", "integer", "double"):
-        raise ParameterError(f"{path.name}: Matrix Market field '{fld}' is not supported; expected real")
-    if sym not in ("general", "symmetric"):
-        raise ParameterError(f"{path.name}: Matrix Market symmetry '{sym}' is not supported; expected general or symmetric")
-    if (rows, cols) != (n, n):
-        raise ParameterError(f"{path.name}: the matrix is {rows} x {cols} but dofs.csv lists {n} DOFs (expected {n} x {n})")
-    try:
-        A = scipy.io.mmread(str(path))
-    except Exception as exc:
-        raise ParameterError(f"{path.name}: cannot read the Matrix Market file ({exc})") from None
-    A = sps.coo_matrix(A, dtype=float)
+        fh = open(path, encoding="utf-8", errors="strict")
+    except OSError as exc:
+        raise ParameterError(f"{path.name}: cannot read the Matrix Market file ({exc.strerror or exc})") from None
+    with fh:
+        try:
+            banner = fh.readline(4096)
+            tokens = banner.split()
+            if len(tokens) != 5 or tokens[0].lower() != "%%matrixmarket" or tokens[1].lower() != "matrix":
+                if "\x00" in banner:
+                    raise ParameterError(f"{path.name}: a binary file (NUL byte on line 1); expected Matrix Market text")
+                raise ParameterError(
+                    f"{path.name} line 1: not a Matrix Market file: expected '%%MatrixMarket matrix coordinate|array real general|symmetric' "
+                    f"but found '{banner.strip()[:80]}'")
+            fmt, fld, sym = (t.lower() for t in tokens[2:])
+            if fmt not in ("coordinate", "array"):
+                raise ParameterError(f"{path.name} line 1: Matrix Market format '{fmt}' is not 'coordinate' or 'array'")
+            if fld not in _MM_FIELDS:
+                raise ParameterError(f"{path.name}: Matrix Market field '{fld}' is not supported; expected real")
+            if sym not in _MM_SYMMETRY:
+                raise ParameterError(f"{path.name}: Matrix Market symmetry '{sym}' is not supported; expected general or symmetric")
+            lineno, size = 1, None
+            for line in iter(fh.readline, ""):
+                lineno += 1
+                t = line.strip()
+                if t and not t.startswith("%"):
+                    size = t
+                    break
+            want = 3 if fmt == "coordinate" else 2
+            what = "rows columns entries" if want == 3 else "rows columns"
+            if size is None:
+                raise ParameterError(f"{path.name}: no size line ({what}) after the header: the file is cut off")
+            parts = size.split()
+            if len(parts) != want or not all(p.isdigit() for p in parts):
+                raise ParameterError(f"{path.name} line {lineno}: expected the size line '{what}' (non-negative integers) but found '{size[:80]}'")
+            rows, cols = int(parts[0]), int(parts[1])
+            if (rows, cols) != (n, n):
+                raise ParameterError(f"{path.name}: the matrix is {rows} x {cols} but dofs.csv lists {n} DOFs (expected {n} x {n})")
+            if sym == "symmetric" and rows != cols:
+                raise ParameterError(f"{path.name} line {lineno}: a symmetric matrix must be square but the size line gives {rows} x {cols}")
+            if fmt == "coordinate":
+                count, ncols, entry = int(parts[2]), 3, "row column value"
+            else:
+                count = rows * (rows + 1) // 2 if sym == "symmetric" else rows * cols
+                ncols, entry = 1, "one value"
+            start = lineno + 1
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # "input contained no data": an empty body is counted below
+                try:
+                    data = np.loadtxt(fh, dtype=float, comments="%", ndmin=2)
+                except ValueError as exc:
+                    _mm_bad_line(path, start, ncols, entry)
+                    raise ParameterError(f"{path.name}: cannot read the entries ({exc})") from None
+        except UnicodeDecodeError:
+            check_text_bytes(path.read_bytes(), path.name, ParameterError)
+            raise
+    k = data.shape[0] if data.size else 0
+    if k and data.shape[1] != ncols:
+        _mm_bad_line(path, start, ncols, entry)
+    if k != count:
+        if k < count:
+            raise ParameterError(f"{path.name}: the file ends after {k} of the {count} entries its size line (line {lineno}) announces: "
+                                 "is it cut off?")
+        raise ParameterError(f"{path.name}: {k} entries but the size line (line {lineno}) announces {count}")
+    if fmt == "coordinate":
+        ij = data[:, :2] if k else np.zeros((0, 2))
+        bad = np.flatnonzero(~np.all((ij == np.round(ij)) & (ij >= 1) & (ij <= np.array([rows, cols])), axis=1))
+        if bad.size:
+            b = int(bad[0])
+            raise ParameterError(f"{path.name} line {_mm_line_of(path, start, b)}: indices {data[b, 0]:g} {data[b, 1]:g} are not "
+                                 f"integers in 1..{rows}, 1..{cols}")
+        i, j, v = ij[:, 0].astype(np.int64) - 1, ij[:, 1].astype(np.int64) - 1, data[:, 2] if k else np.zeros(0)
+    else:
+        v = data[:, 0] if k else np.zeros(0)
+        if sym == "symmetric":  # the lower triangle, column by column
+            j, i = np.tril_indices(rows)[::-1]
+            order = np.lexsort((i, j))
+            i, j = i[order], j[order]
+        else:  # column-major
+            j, i = np.divmod(np.arange(rows * cols), rows)
+    if sym == "symmetric":
+        off = i != j
+        i, j, v = np.concatenate([i, j[off]]), np.concatenate([j, i[off]]), np.concatenate([v, v[off]])
+    A = sps.coo_matrix((v, (i, j)), shape=(rows, cols), dtype=float)
     _check_finite(path, A, label)
     return A.tocsr()
+
+
+def _check_entries(path: Path, A: sps.csr_matrix, label: _Labels, what: str) -> None:
+    """Refuse an entry beyond :data:`~squeal.checks.ENTRY_RATIO_LIMIT` (1/eps) x the median positive diagonal."""
+    scale = stiffness_scale(A)
+    if scale == 0.0 or A.nnz == 0:
+        return
+    coo = A.tocoo()
+    a = np.abs(coo.data)
+    k = int(np.argmax(a))
+    if a[k] > ENTRY_RATIO_LIMIT * scale:
+        raise ParameterError(
+            f"{path.name}: {what} entry {coo.data[k]:.3g} at {label(coo.row[k])}, {label.col(coo.col[k])} is {a[k] / scale:.3g} x the "
+            f"median diagonal entry {scale:.3g}; beyond 1/eps = {ENTRY_RATIO_LIMIT:.2g} a typical DOF is lost in the rounding of every "
+            "solve and no mode is meaningful (a unit or export error?)")
 
 
 def read_abaqus_matrix(path) -> dict:
@@ -348,13 +488,12 @@ def read_abaqus_matrix(path) -> dict:
     """
     path = Path(path)
     lines, numbers = [], []
-    with open(path, encoding="utf-8", errors="replace") as fh:
-        for lineno, line in enumerate(fh, start=1):
-            s = line.strip()
-            if not s or s.startswith(("*", "#")):
-                continue
-            lines.append(s)
-            numbers.append(lineno)
+    for lineno, line in enumerate(read_text(path, path.name, ParameterError).splitlines(), start=1):
+        s = line.strip()
+        if not s or s.startswith(("*", "#")):
+            continue
+        lines.append(s)
+        numbers.append(lineno)
     if not lines:
         raise ParameterError(f"{path.name}: no matrix entries")
     ncol = len(lines[0].split(","))
@@ -555,7 +694,7 @@ def cylindrical_rotation(dof_node, dof_direction, nodes: Nodes, where: str = "do
 
 
 # ---------------------------------------------------------------------------------- loading
-def load_stationary(config_table: Mapping, base_dir, *, solver="auto") -> StationaryModel:
+def load_stationary(config_table: Mapping, base_dir, *, solver="auto", where: str | None = None) -> StationaryModel:
     """Build a :class:`StationaryModel` from a ``[stationary]`` table (see the module docstring).
 
     Parameters
@@ -567,7 +706,10 @@ def load_stationary(config_table: Mapping, base_dir, *, solver="auto") -> Statio
     solver : str or callable
         Factorisation used for the positive-definiteness check of M (see
         :mod:`squeal.stationary.linsolve`).
+    where : str, optional
+        The configuration file, for messages about the table's values.
     """
+    source = where  # the configuration file (the name 'where' is the DOF map's below)
     if not isinstance(config_table, Mapping):
         raise ConfigError(f"[stationary] must be a table but found {type(config_table).__name__}")
     cfg = dict(config_table)
@@ -608,8 +750,8 @@ def load_stationary(config_table: Mapping, base_dir, *, solver="auto") -> Statio
         for key in ("unit", "description"):
             if key in s and not isinstance(s[key], str):
                 raise ConfigError(f"{where} {key} must be a string but found {s[key]!r}")
-        if s.get("unit", "N/m") not in ("N/m", "N m/rad"):
-            raise ConfigError(f"{where} unit = '{s['unit']}' is not 'N/m' or 'N m/rad'{nearest(s['unit'], ('N/m', 'N m/rad'))}")
+        if s.get("unit", "N/m") not in SPRING_UNITS:
+            raise ConfigError(f"{where} unit = '{s['unit']}' is not one of {SPRING_UNITS}{nearest(s['unit'], SPRING_UNITS)}")
     damping_cfg = cfg.get("damping")
     if isinstance(damping_cfg, Mapping):
         _check_keys("[stationary.damping]", damping_cfg, DAMPING_KEYS)
@@ -692,6 +834,7 @@ def load_stationary(config_table: Mapping, base_dir, *, solver="auto") -> Statio
         if A.shape != (n, n):
             raise ParameterError(f"{path.name}: {what} is {A.shape[0]} x {A.shape[1]} but the model has {n} DOFs")
         A = _symmetric(path, A, float(tol), label)
+        _check_entries(path, A, label, what)
         if rotate:
             A = (T.T @ A @ T).tocsr()
             A = ((A + A.T) * 0.5).tocsr()
@@ -726,7 +869,7 @@ def load_stationary(config_table: Mapping, base_dir, *, solver="auto") -> Statio
 
     if dof_component is None and node_component is not None:
         dof_component = tuple("modal" if nd < 0 else node_component[nd] for nd in dof_node.tolist())
-    return StationaryModel(
+    model = StationaryModel(
         mass=M,
         stiffness=K,
         springs=tuple(springs),
@@ -738,6 +881,36 @@ def load_stationary(config_table: Mapping, base_dir, *, solver="auto") -> Statio
         dof_component=tuple(dof_component) if dof_component is not None else None,
         name=name,
     )
+    model.check_spring_values(f"{source}: [stationary.springs]" if source else "[stationary.springs]")
+    return model
+
+
+def check_contacts_on_disc(model: StationaryModel, inner_radius: float, outer_radius: float, thickness: float,
+                           where: str = "contacts") -> None:
+    """Refuse contact nodes that are not on the disc's friction surfaces.
+
+    A contact node must lie on the annulus ``inner_radius <= r <= outer_radius`` (to 1e-9 of the
+    outer radius: the disc's mode shapes exist there only) and within half a disc thickness of
+    its surface ``z = side h / 2`` (a node farther off is on no friction surface, or is given the
+    wrong side; FE meshes of pads pressed on a disc put their contact faces there to the mesh
+    tolerance). *where* names the contacts file for the message.
+    """
+    r, _ = model.contact_coordinates()
+    z = model.nodes.z[model.nodes.index(model.contacts.nodes)]
+    slack = 1e-9 * outer_radius
+    off = np.flatnonzero((r < inner_radius - slack) | (r > outer_radius + slack))
+    if off.size:
+        k = int(off[0])
+        raise ParameterError(f"{where}: contact node {int(model.contacts.nodes[k])} at r = {r[k]:.6g} m is off the disc's friction ring "
+                             f"[disc] inner_radius..outer_radius = {inner_radius:g}..{outer_radius:g} m")
+    surface = model.contacts.side * 0.5 * thickness
+    off = np.flatnonzero(np.abs(z - surface) > 0.5 * thickness)
+    if off.size:
+        k = int(off[0])
+        raise ParameterError(
+            f"{where}: contact node {int(model.contacts.nodes[k])} (side {int(model.contacts.side[k]):+d}) at z = {z[k]:.6g} m is "
+            f"{abs(z[k] - surface[k]):.3g} m from its friction surface z = {surface[k]:g} m (side x [disc] thickness / 2); "
+            f"allowed: within half the thickness, {0.5 * thickness:g} m")
 
 
 def load_stationary_file(path, *, solver="auto") -> StationaryModel:
@@ -746,13 +919,12 @@ def load_stationary_file(path, *, solver="auto") -> StationaryModel:
     if not path.is_file():
         raise ConfigError(f"configuration file {path} not found")
     try:
-        with open(path, "rb") as fh:
-            doc = tomllib.load(fh)
+        doc = tomllib.loads(read_text(path, path.name, ConfigError, "configuration"))
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path.name}: not valid TOML ({exc})") from None
     if "stationary" not in doc:
         raise ConfigError(f"{path.name}: no [stationary] table{nearest('stationary', doc) if doc else ''}")
-    return load_stationary(doc["stationary"], path.parent, solver=solver)
+    return load_stationary(doc["stationary"], path.parent, solver=solver, where=str(path))
 
 
 # ---------------------------------------------------------------------------------- export
@@ -833,8 +1005,10 @@ def export_stationary(model: StationaryModel, directory) -> Path:
     files["dofs.csv"] = _csv_text(header, rows).encode()
     c = model.contacts
     files["contacts.csv"] = _csv_text(["node", "side", "pad"], ([int(a), int(b), p] for a, b, p in zip(c.nodes, c.side, c.pad))).encode()
+    n_q = sum(d == "q" for d in model.dof_direction)
     lines = [
         "# Stationary model written by squeal.stationary.importing.export_stationary",
+        *([f"# Already reduced ({n_q} generalised coordinates): analyse it with [reduction] enabled = false"] if n_q else []),
         "[stationary]",
         'format = "matrix_market"',
         f"name = {_toml_str(model.name)}",

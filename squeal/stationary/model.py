@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sps
 
-from ..checks import nonnegative, square
+from ..checks import STIFFNESS_RATIO_LIMIT, nonnegative, square, stiffness_scale
 from ..errors import ParameterError, nearest
 
 __all__ = ["Spring", "Damping", "Nodes", "Contacts", "StationaryModel", "DIRECTIONS"]
@@ -295,6 +295,73 @@ class StationaryModel:
             if k:
                 K = K + k * s.matrix
         return K.tocsr()
+
+    def check_spring_values(self, where: str = "stationary model", values: Mapping[str, float] | None = None) -> None:
+        """Refuse a spring whose term ``k_j K_j`` exceeds :data:`~squeal.checks.STIFFNESS_RATIO_LIMIT`
+        (1/sqrt(eps)) times the model's stiffness scale (the median positive diagonal of K0, N/m).
+
+        Beyond it the spring is rigid to better than sqrt(eps) and only adds rounding error: the
+        assembled problem loses its meaning (a spring of 1e300 N/m leaves no mode in the band).
+        *where* names the file and key for the message.
+        """
+        scale = stiffness_scale(self.stiffness)
+        if scale == 0.0:
+            return
+        values = dict(values or {})
+        for s in self.springs:
+            k = float(values.get(s.name, s.value))
+            top = k * (float(abs(s.matrix).max()) if s.matrix.nnz else 0.0)
+            if top > STIFFNESS_RATIO_LIMIT * scale:
+                raise ParameterError(
+                    f"{where}: spring '{s.name}' = {k:g} {s.unit} gives stiffness entries {top:.3g}, above {STIFFNESS_RATIO_LIMIT:.3g} "
+                    f"(1/sqrt(eps)) x the model's stiffness scale {scale:.3g} N/m (median diagonal of K0): rigid to 1e-8 already, "
+                    f"a stiffer spring only adds rounding error; use at most {STIFFNESS_RATIO_LIMIT * scale / (top / k):.3g} {s.unit}")
+
+    def check_held(self, where: str = "stationary model") -> None:
+        """Refuse a stiffness that leaves a motion free while the contact nodes rest on the disc.
+
+        The coupling ties the contact z DOFs to the disc; every other motion must be held by K
+        (K0 plus the springs at their values): K with the contact z DOFs removed must be positive
+        definite. One sparse symmetric elimination; a pivot below its backward error
+        ``(n + 1) eps max diag`` is zero to working precision (a rigid-body mode).
+        """
+        import scipy.sparse.linalg as spla
+
+        K = self.stiffness_matrix()
+        keep = np.ones(self.n, dtype=bool)
+        keep[self.contact_dofs()[2]] = False
+        idx = np.flatnonzero(keep)
+        if idx.size == 0:
+            return
+        A = sps.csc_matrix(K[idx][:, idx])
+        d = A.diagonal()
+        top = float(np.max(np.abs(d))) if d.size else 0.0
+        tol = (idx.size + 1) * np.finfo(float).eps * top
+        hint = ("a free-floating part (no spring to ground, no support in r or theta): hold it by a spring "
+                "([stationary.springs.NAME] with a matrix to ground) or fix it in the FE model")
+
+        def dof(i: int) -> str:
+            j = int(idx[i])
+            nd, dr = int(self.dof_node[j]), self.dof_direction[j]
+            return f"DOF {j} (node {nd}, '{dr}')" if nd >= 0 else f"DOF {j} (a generalised coordinate)"
+
+        low = np.flatnonzero(~(d > tol))
+        if low.size:
+            raise ParameterError(f"{where}: the stiffness is singular: {dof(low[0])} has diagonal stiffness {d[low[0]]:.3g} "
+                                 f"(the disc holds only the contact nodes' z): {hint}")
+        try:
+            lu = spla.splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options=dict(SymmetricMode=True))
+        except RuntimeError:
+            raise ParameterError(f"{where}: the stiffness is singular (an exactly zero pivot; the disc holds only the contact "
+                                 f"nodes' z): {hint}") from None
+        piv = lu.U.diagonal()
+        step = np.flatnonzero(~(piv > tol))
+        if step.size or not np.array_equal(lu.perm_r, lu.perm_c):
+            at = f" at {dof(int(np.flatnonzero(lu.perm_c == step[0])[0]))}" if step.size else ""
+            raise ParameterError(
+                f"{where}: the stiffness is singular or not positive semi-definite{at} (elimination pivot "
+                f"{piv[step[0]] if step.size else float('nan'):.3g} <= (n+1) eps max diag = {tol:.3g}; the disc holds only the "
+                f"contact nodes' z): {hint}")
 
     def with_springs(self, **values: float) -> "StationaryModel":
         """A copy with new spring values (N/m or N m/rad), nothing re-assembled."""

@@ -878,7 +878,27 @@ INTERIOR_METHODS = ("auto", "direct", "woodbury")
 RESIDUAL_VECTORS = 32
 
 
-def _residual_inertia_vectors(fact, Kib, Mii, Mib, phi, p: int, seed: int = 20261214) -> np.ndarray:
+def _boundary_sample(n: int, phys: np.ndarray, G_g, p: int, seed: int = 20261214) -> np.ndarray:
+    """A Gaussian block of *p* boundary motions, drawn on the full model's DOFs (n_b x p).
+
+    The draw ``r`` (n x p, fixed seed) is over the physical DOFs of the full model; the boundary
+    coordinates take ``r[phys]`` (physical boundary DOFs) and ``G_g^T r`` (the generalised
+    coordinates ``g = G_g^T x``). So the sample is the same physical motion whatever basis the
+    coordinates have: the eigenvectors of a spring block with a repeated eigenvalue (the lateral
+    piston seal of the reference brake: gap 2e-15) and the pivot DOFs chosen among tied candidates
+    are decided by rounding, and so by the BLAS kernel and thread count; a draw made in those
+    coordinates made the residual vectors, and with them the reduced model, depend on it (default
+    reference brake, 1 vs 2 OpenBLAS threads: residual Ritz frequencies 1.9 % apart, coupled
+    eigenvalues 6e-4 relative, sigma 0.7 % of the largest).
+    """
+    r = np.random.default_rng(seed).standard_normal((n, p))
+    parts = [r[np.asarray(phys, dtype=int)]]
+    if G_g is not None and G_g.shape[1]:
+        parts.append(np.asarray(sps.csc_matrix(G_g).T @ r))
+    return np.vstack(parts)
+
+
+def _residual_inertia_vectors(fact, Kib, Mii, Mib, phi, p: int, seed: int = 20261214, sample=None) -> np.ndarray:
     """*p* vectors of the interior's static response to the inertia of the constraint modes.
 
     A boundary motion ``x_b`` drives the interior through ``Psi x_b`` and, at frequency omega,
@@ -891,10 +911,16 @@ def _residual_inertia_vectors(fact, Kib, Mii, Mib, phi, p: int, seed: int = 2026
     the reduction stays a Ritz method (reduced frequencies are upper bounds) with the interior
     block diagonal. Largest error below 10 kHz at the default 25 kHz cut-off: default reference
     brake 0.63 % plain, 0.48 % with 16, 0.34 % with 32; test bar 0.61 / 0.067 / 0.010 %; two-block
-    model 3.3 / 0.91 / 0.13 % (``tests/test_reduction.py``).
+    model 3.3 / 0.91 / 0.13 % (``tests/test_reduction.py``). *sample* (n_b x p, from
+    :func:`_boundary_sample`) replaces the draw in the boundary coordinates, which depends on their
+    basis.
     """
-    rng = np.random.default_rng(seed)
-    R = rng.standard_normal((Kib.shape[1], p))
+    if sample is None:
+        R = np.random.default_rng(seed).standard_normal((Kib.shape[1], p))
+    else:
+        R = np.asarray(sample, dtype=float)
+        if R.shape != (Kib.shape[1], p):
+            raise AssertionError(f"residual-inertia sample: expected {(Kib.shape[1], p)} but found {R.shape}")
     psi_r = -fact.solve(np.asarray(Kib @ R))
     Y = fact.solve(np.asarray(Mii @ psi_r + Mib @ R))
     Y, _ = _m_orthonormal(np.asarray(Y), Mii, phi)
@@ -1103,7 +1129,8 @@ def craig_bampton(
         )
     n_fixed = lam.size
     if residual_vectors and i.size > n_fixed + residual_vectors:
-        phi = np.hstack([phi, _residual_inertia_vectors(fact, Kib, Mii, Mib, phi, int(residual_vectors))])
+        sample = _boundary_sample(n, phys, G_all[:, gc.g_columns] if generalised else None, int(residual_vectors))
+        phi = np.hstack([phi, _residual_inertia_vectors(fact, Kib, Mii, Mib, phi, int(residual_vectors), sample=sample)])
     # Rayleigh-Ritz in the span: exactly M-orthonormal, K-diagonal modes (with residual vectors:
     # the first n_fixed Ritz values are the fixed-interface modes, the rest lie above them)
     if phi.shape[1]:
