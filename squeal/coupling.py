@@ -171,6 +171,8 @@ def couple(
         mu_i / mu for each active contact (default 1: uniform friction).
     real : bool
         Use the real cos/sin disc basis (exact, faster); ``False`` keeps the paper's complex form.
+        Structural damping of the stationary model (``Damping(kind="structural")``) multiplies
+        every stationary stiffness term by ``1 + i eta``: the terms then stay complex.
     """
     n = stationary.n
     nc_all = len(stationary.contacts)
@@ -228,11 +230,14 @@ def couple(
         AT = _dense(A @ T) if sps.issparse(A) else np.asarray(A) @ T
         return [Term(rows0(AT), 0, 0, spring), Term(rows1(AT), 1, 0, spring)]
 
-    if damping is None:
-        from .stationary.damping import damping_matrix
+    from .stationary.damping import complex_stiffness_factor, damping_matrix
 
+    if damping is None:
         damping = damping_matrix(stationary)
     C = np.zeros((n, n)) if damping is None else damping
+    # structural (hysteretic) damping: every stationary stiffness term times (1 + i eta), which
+    # is right for the omega > 0 roots the spectrum keeps; the system is then complex in any basis
+    loss = complex_stiffness_factor(stationary) if getattr(stationary, "damping", None) is not None else 1.0
     if np.shape(C) != (n, n):
         raise ParameterError(f"damping: expected ({n}, {n}) but found {np.shape(C)}")
 
@@ -247,9 +252,9 @@ def couple(
 
     M_terms = terms(stationary.mass) + [Term(disc_block(np.ones(N)))]
     C_terms = terms(C) + [Term(disc_block(2 * xi * omega)), Term(disc_block(2j * l), omega_power=1)]
-    K_terms = terms(stationary.stiffness)
+    K_terms = terms(stationary.stiffness * loss)
     for s in stationary.springs:
-        K_terms += terms(s.matrix, spring=s.name)
+        K_terms += terms(s.matrix * loss, spring=s.name)
     K_terms += [
         Term(disc_block(omega**2)),
         Term(disc_block(2j * xi * omega * l), omega_power=1),
@@ -268,7 +273,7 @@ def couple(
     Q = np.eye(nxi, dtype=complex)
     if real:
         Q[sy, sy] = disc_pairing(np.asarray(disc.k), np.asarray(disc.l), kinds)
-        system = system.transform(Q, real=True)
+        system = system.transform(Q, real=loss == 1.0)
         labels_real = list(labels)
         for i in range(N):
             col = Q[sy, sy][:, i]

@@ -35,13 +35,10 @@ def test_no_instability_without_friction(toy, omega):
     assert len(s) == brake.n
 
 
-def test_static_coupled_frequencies_equal_constrained_symmetric_solve(toy):
-    """Omega = 0, mu = 0, undamped: the stationary model and the disc joined by w_p = S y,
-    solved as a real symmetric problem on the null space of the constraint (built here)."""
-    st, disc = toy
-    brake = couple(st, disc, damping=np.zeros((st.n, st.n)))
-    s = _spec(brake, 0.0, 0.0)
-    # independent: real disc basis R cos(l theta), R sin(l theta) from the plate's radial functions
+def _constrained_reference(st, disc, loss=1.0):
+    """Omega = 0, mu = 0, undamped disc: the eigenvalues (omega > 0) of the stationary model and the
+    disc joined by w_p = S y, solved on the null space of the constraint (built here, independently
+    of squeal.coupling), with the stationary stiffness times *loss* (1 + i eta: structural damping)."""
     r, th = st.contact_coordinates()
     iu, iv, iw = st.contact_dofs()
     plate = disc.plate
@@ -56,14 +53,48 @@ def test_static_coupled_frequencies_equal_constrained_symmetric_solve(toy):
     Sr = np.array(cols).T
     n, N = st.n, Sr.shape[1]
     Mg = scipy.linalg.block_diag(st.mass.toarray(), np.eye(N))
-    Kg = scipy.linalg.block_diag(st.stiffness_matrix().toarray(), np.diag(w2))
+    Kg = scipy.linalg.block_diag(loss * st.stiffness_matrix().toarray(), np.diag(w2))
     G = np.zeros((len(iw), n + N))
     G[np.arange(len(iw)), iw] = 1.0
     G[:, n:] = -Sr
     Z = scipy.linalg.null_space(G)
-    w = np.sqrt(scipy.linalg.eigh(Z.T @ Kg @ Z, Z.T @ Mg @ Z, eigvals_only=True))
+    if loss == 1.0:
+        return 1j * np.sqrt(scipy.linalg.eigh(Z.T @ Kg @ Z, Z.T @ Mg @ Z, eigvals_only=True))
+    lam = 1j * np.sqrt(scipy.linalg.eigvals(Z.T @ Kg @ Z, Z.T @ Mg @ Z))  # principal root: omega > 0
+    return lam[np.argsort(lam.imag)]
+
+
+def test_static_coupled_frequencies_equal_constrained_symmetric_solve(toy):
+    """Omega = 0, mu = 0, undamped: the stationary model and the disc joined by w_p = S y,
+    solved as a real symmetric problem on the null space of the constraint (built here)."""
+    st, disc = toy
+    brake = couple(st, disc, damping=np.zeros((st.n, st.n)))
+    s = _spec(brake, 0.0, 0.0)
+    w = _constrained_reference(st, disc).imag
     # both are exact solves of the same problem: agreement to rounding (1e-9 relative)
     np.testing.assert_allclose(np.sort(s.omega), w, rtol=1e-9)
+
+
+def test_structural_damping_enters_as_complex_stiffness(toy):
+    """Structural damping (1 + i eta) K of the stationary parts reaches the coupled system (it was
+    once dropped silently): against the independent constrained solve with the complex stiffness,
+    and every mode decays (sigma < 0) where the undamped one does not."""
+    import dataclasses
+
+    from squeal.stationary.model import Damping
+
+    st, disc = toy
+    ratio = 0.02
+    damped = dataclasses.replace(st, damping=Damping(kind="structural", ratio=ratio))
+    brake = couple(damped, disc)
+    s = _spec(brake, 0.0, 0.0)
+    ref = _constrained_reference(st, disc, loss=complex(1.0, 2 * ratio))
+    assert s.eigenvalues.size == ref.size
+    # both are backward-stable solves of one problem: agreement to n eps cond, measured 1e-13;
+    # 1e-9 relative as for the undamped test above
+    np.testing.assert_allclose(s.eigenvalues, ref, rtol=1e-9)
+    assert np.all(s.sigma < 0)  # modes with stationary strain decay; pure disc modes have none here
+    assert np.max(-s.sigma / np.abs(s.eigenvalues)) <= ratio * (1 + 1e-9)  # at most the material's own loss
 
 
 def test_spectrum_closed_under_conjugation_complex_form(toy):

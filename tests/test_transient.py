@@ -389,3 +389,16 @@ def test_reference_brake_disc_frame_with_the_band_filter(coarse_brake, omega):
     # DOP853 at rtol 1e-10 on 10 periods: measured 1e-9..1e-8 in sigma, 1e-10 in omega, trajectories 3e-8
     assert c.disc_sigma_error <= 1e-6 and c.disc_omega_error <= 1e-8 and c.trajectory_difference <= 1e-6
     assert c.filter_removed <= 1e-6
+
+
+def test_structural_damping_is_refused_in_the_time_domain():
+    """(1 + i eta) K is a frequency-domain model (non-causal in time): verify says so instead of
+    integrating a system whose conjugate roots grow."""
+    import dataclasses
+
+    from squeal.stationary.model import Damping
+
+    st = dataclasses.replace(toy_stationary(), damping=Damping(kind="structural", ratio=0.01))
+    brake = couple(st, toy_disc())
+    with pytest.raises(TransientError, match="structural"):
+        verify(brake, brake.system.point(0.7, 6.2))

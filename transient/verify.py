@@ -215,6 +215,12 @@ def verify(brake, point, *, top: int = 3, noise_index_threshold: float = 0.0, ba
     """
     start = time.perf_counter()
     check_arguments(top, noise_index_threshold, disc_frame_cycles)
+    st_damping = getattr(getattr(brake, "stationary", None), "damping", None)
+    if getattr(st_damping, "kind", None) == "structural":
+        # (1 + i eta) K holds for harmonic motion at omega > 0 only; in the time domain it is
+        # non-causal (the conjugate roots grow), so a record cannot confirm its eigenvalues
+        raise TransientError("structural (hysteretic) damping has no time-domain form: verify a model with modal, "
+                             "Rayleigh or matrix damping ([stationary.damping] kind)")
     if stable not in ("error", "least_damped"):
         raise TransientError(f"stable must be 'error' or 'least_damped' but found '{stable}'")
     thr = float(noise_index_threshold)
