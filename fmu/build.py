@@ -44,10 +44,11 @@ import scipy.linalg
 from squeal.checks import finite as _finite
 from squeal.config import SCHEMA as _SCHEMA
 from squeal.errors import ParameterError, SquealError
-from squeal.fmu_export import DampingTerms, freeze
+from squeal.damping_terms import DampingTerms
 from squeal.parametric import ParametricSystem
 
 from . import slave_core as _core
+from .freeze import freeze
 
 __all__ = ["UNITS", "build_fmu", "conditioning_limits", "fix_model_description", "fix_model_description3", "interface",
            "interface3", "patch_exit_crash"]
@@ -393,13 +394,13 @@ def build_fmu(system: ParametricSystem, path, *, n_outputs: int = 20, band_hz=(0
     band_hz : (float, float)
         Start values of the parameters ``band_low``, ``band_high`` (Hz).
     disc_damping, stationary_damping : DampingTerms, optional
-        The damping terms at unit ratio (:func:`squeal.fmu_export.brake_damping`); each one given
+        The damping terms at unit ratio (:func:`squeal.damping_terms.brake_damping`); each one given
         adds the parameter ``disc_damping_ratio`` / ``stationary_damping_ratio`` with its ratio as
         the start value. Without them the damping stays as frozen in *system*.
     spring_units : mapping, optional
         Unit per spring, ``"N/m"`` (default) or ``"N m/rad"``; ``friction_layer_factor`` is "1".
     spring_descriptions : mapping, optional
-        Text per spring (:func:`squeal.fmu_export.spring_metadata`).
+        Text per spring (:func:`squeal.damping_terms.spring_metadata`).
     mu, omega : float
         Start values of the inputs mu and omega (rad/s). Spring start values are the system's.
     model_name : str
@@ -432,7 +433,7 @@ def build_fmu(system: ParametricSystem, path, *, n_outputs: int = 20, band_hz=(0
         raise ParameterError(f"the FMU path must end in .fmu but found '{path}'")
     for d, what in ((disc_damping, "disc_damping"), (stationary_damping, "stationary_damping")):
         if d is not None and not isinstance(d, DampingTerms):
-            raise ParameterError(f"{what} must be a DampingTerms (squeal.fmu_export.brake_damping) or None")
+            raise ParameterError(f"{what} must be a DampingTerms (squeal.damping_terms.brake_damping) or None")
     try:
         if fmi_version == 3:
             from pythonfmu3.builder import FmuBuilder

@@ -41,7 +41,7 @@ def demo_fmu(path: Path) -> Path:
 
     from fmu.build import build_fmu
     from squeal.coupling import couple
-    from squeal.fmu_export import brake_damping, spring_metadata
+    from squeal.damping_terms import brake_damping, spring_metadata
     from squeal.stationary import Damping
     from squeal.stationary.damping import damping_matrix
 

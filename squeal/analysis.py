@@ -9,18 +9,17 @@ point (mu, Omega). Everything needed to re-evaluate at new inputs is kept in
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import time
 from dataclasses import dataclass, field
-from importlib import resources
 
 import numpy as np
 
-from .config import disc_from_config
+from .config import declared_springs, disc_from_config
 from .coupling import CoupledBrake, couple
 from .eigen import Spectrum, solve_standard, spectrum
 from .errors import ConfigError, ParameterError, nearest
+from .paper import table4_bands
 from .participation import EnergyPartition, ModeParticipation
 from .subspace import ProjectedSystem, project_modes
 
@@ -243,14 +242,6 @@ def solve_point(model: AnalysisModel, point, band_hz=(0.0, np.inf), *, solver=so
     return OperatingResult(s, parts)
 
 
-def table4_bands() -> list[dict]:
-    """Table IV of the paper (experimental squeal bands, kHz, and levels, dB), shipped with the package."""
-    text = resources.files("squeal").joinpath("data/paper_table4_squeal.csv").read_text(encoding="utf-8")
-    rows = [r for r in csv.DictReader(line for line in text.splitlines() if not line.startswith("#"))]
-    return [{"low_hz": 1e3 * float(r["band_low_khz"]), "high_hz": 1e3 * float(r["band_high_khz"]),
-             "level_db": float(r["highest_noise_level_db"])} for r in rows]
-
-
 def compare_table4(unstable_hz, shift_hz: float = 200.0, tolerance_hz: float = 100.0) -> list[dict]:
     """Band by band: the nearest predicted unstable frequency to each Table IV band shifted by *shift_hz*.
 
@@ -270,18 +261,3 @@ def compare_table4(unstable_hz, shift_hz: float = 200.0, tolerance_hz: float = 1
         out.append({**b, "target_low_hz": lo, "target_high_hz": hi, "nearest_unstable_hz": nearest_f,
                     "distance_hz": d, "hit": d <= tolerance_hz})
     return out
-
-
-def declared_springs(cfg: dict) -> tuple[str, ...] | None:
-    """Names of the stiffness terms of the model of *cfg*, known without building it.
-
-    The reference brake: ``friction_layer_factor``, ``pad_modulus`` and its named springs; an
-    imported model: its ``[stationary.springs.NAME]`` tables. None where only the build tells.
-    """
-    st = cfg["stationary"]
-    if st["model"] == "reference":
-        from .stationary.brake import DEFAULT_SPRINGS
-
-        return ("friction_layer_factor", "pad_modulus") + tuple(DEFAULT_SPRINGS)
-    springs = st.get("table", {}).get("springs")
-    return tuple(springs) if isinstance(springs, dict) else None

@@ -325,7 +325,6 @@ def _cmd_tune(args) -> int:
 
 
 def _cmd_bench(args) -> int:
-    from . import bench_suite  # noqa: F401
     from .bench import BENCHMARKS, run
     from .errors import ParameterError, nearest
 
@@ -387,7 +386,7 @@ def _cmd_fmu_build(args) -> int:
     from fmu.build import _model_identifier
 
     from .errors import ParameterError
-    from .fmu_export import build_from_config
+    from fmu.export import build_from_config
     from .io import check_output
 
     cfg = _load(args)

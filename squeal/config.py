@@ -16,9 +16,11 @@ from pathlib import Path
 from typing import Any
 
 from .checks import STIFFNESS_RATIO_LIMIT
+from .distributions import check_bands, check_inputs
 from .errors import ConfigError, nearest
+from .stationary.brake import DEFAULT_SPRINGS
 
-__all__ = ["Key", "SCHEMA", "load_config", "default_config", "paper_case", "plate_from_config", "disc_from_config"]
+__all__ = ["Key", "SCHEMA", "load_config", "default_config", "paper_case", "plate_from_config", "disc_from_config", "declared_springs"]
 
 
 @dataclass(frozen=True)
@@ -115,12 +117,12 @@ SCHEMA: dict[str, dict[str, Key]] = {
     "propensity": {  # squeal propensity (squeal/propensity): Monte Carlo at mu, Omega of [analysis] unless sampled
         "inputs": Key(dict, {}, "uncertain inputs: [propensity.inputs.NAME] distribution = uniform|normal|lognormal "
                       "with low, high | mean, std | median, log_std (+ optional low, high); empty: the built-in example",
-                      check=lambda where, v: _propensity("check_inputs", where, v)),
+                      check=check_inputs),
         "sampling": Key(str, "sobol", "Monte Carlo design without Sobol' indices", choices=("random", "sobol", "halton")),
         "sobol_indices": Key(bool, False, "Saltelli design and Sobol' indices (SALib)"),
         "seed": Key(int, 0, "seed of the design", low=0),
         "bands_hz": Key(list, [], "[[low, high], ...] bands (Hz); empty: Table IV + shift_hz",
-                        check=lambda where, v: _propensity("check_bands", where, v)),
+                        check=check_bands),
         "shift_hz": _f(200.0, "shift of the Table IV bands (Hz)", -1e4, 1e4),
         "retries": Key(int, 2, "extra attempts of a failing sample before it is reported", low=0, high=100),
         "confidence": _f(0.95, "level of the probability intervals (Clopper-Pearson)", 0.5, 1.0, open_high=True),
@@ -178,18 +180,23 @@ def _cross_check(cfg: dict, path: str) -> None:
             raise ConfigError(f"{path}: [springs] {name} = {value:g} is above {SPRING_LIMIT:g} N/m (or N m/rad): stiffer "
                               "than any connection in a brake-sized assembly of the stiffest solid (E L ~ 1e12)")
     if springs:
-        from .analysis import declared_springs
-
         valid = declared_springs(cfg)
         for name in springs if valid is not None else ():
             if name not in valid:
                 raise ConfigError(f"{path}: [springs] unknown stiffness '{name}'{nearest(name, valid)}; valid: {list(valid)}")
 
 
-def _propensity(check: str, where: str, value):
-    from .propensity import spec
+def declared_springs(cfg: dict) -> tuple[str, ...] | None:
+    """Names of the stiffness terms of the model of *cfg*, known without building it.
 
-    return getattr(spec, check)(where, value)
+    The reference brake: ``friction_layer_factor``, ``pad_modulus`` and its named springs; an
+    imported model: its ``[stationary.springs.NAME]`` tables. None where only the build tells.
+    """
+    st = cfg["stationary"]
+    if st["model"] == "reference":
+        return ("friction_layer_factor", "pad_modulus") + tuple(DEFAULT_SPRINGS)
+    springs = st.get("table", {}).get("springs")
+    return tuple(springs) if isinstance(springs, dict) else None
 
 
 #: Sections whose keys are not fixed by the schema.

@@ -19,6 +19,7 @@ import numpy as np
 
 from .errors import ParameterError
 from .parametric import Term
+from .stationary.contact import pad_preload
 
 __all__ = ["normal_forces", "velocity_slope_term"]
 
@@ -26,12 +27,10 @@ __all__ = ["normal_forces", "velocity_slope_term"]
 def normal_forces(brake, line_pressure: float, piston_area: float) -> np.ndarray:
     """Static normal force per active contact node (N): ``p A`` shared equally by each pad's nodes.
 
-    Delegates to :func:`transient.contact.preload_from_pressure` (the transient module's
-    contact preload), so both use the same static forces.
+    :func:`squeal.stationary.contact.pad_preload`, the static forces the transient module's
+    contact model (:func:`transient.contact.preload_from_pressure`) uses too.
     """
-    from transient.contact import preload_from_pressure
-
-    return preload_from_pressure(brake.stationary, line_pressure, piston_area, brake.contact_mask)
+    return pad_preload(brake.stationary, line_pressure, piston_area, brake.contact_mask)
 
 
 def velocity_slope_term(brake, forces: np.ndarray, basis: np.ndarray | None = None) -> Term:

@@ -33,7 +33,7 @@ from squeal import AnnularPlate, InnerEdge
 from squeal.coupling import couple
 from squeal.eigen import spectrum
 from squeal.errors import ParameterError
-from squeal.fmu_export import (
+from squeal.damping_terms import (
     DampingTerms,
     brake_damping,
     expected_outputs,
@@ -299,7 +299,7 @@ def test_damping_parameters_are_exact(built):
 
 def test_projected_system_with_damping_terms_is_exact():
     """Projecting the unit-ratio damping with the basis gives the projection of the brake built at the new ratio."""
-    from squeal.fmu_export import with_damping
+    from squeal.damping_terms import with_damping
     from squeal.subspace import project_modes
 
     b0, b1 = toy_brake(0.002, 0.001), toy_brake(0.01, 0.02)
@@ -921,7 +921,8 @@ def test_build_from_config_freezes_the_projected_model_with_its_damping(tmp_path
     """What `squeal fmu build` does, on an AnalysisModel of the toy brake (the disc of the config matches it)."""
     from squeal.analysis import AnalysisModel
     from squeal.config import default_config
-    from squeal.fmu_export import build_from_config, with_damping
+    from fmu.export import build_from_config
+    from squeal.damping_terms import with_damping
     from squeal.participation import EnergyPartition
     from squeal.subspace import project_modes
 

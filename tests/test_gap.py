@@ -377,8 +377,8 @@ def test_southwell_coefficients_against_the_rigs_spinning_ritz_plate():
 
     from squeal.config import default_config, plate_from_config
     from squeal.gap.model import southwell_coefficients, spin_prestress
-    from squeal.rig.ritz import RitzPlate
-    from squeal.rig.rotating import stiffening
+    from squeal.bench.rig.ritz import RitzPlate
+    from squeal.bench.rig.rotating import stiffening
 
     plate = plate_from_config(default_config())
     modes = plate.modes(nodal_circles=[0], max_nodal_diameters=9)

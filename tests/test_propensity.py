@@ -292,7 +292,7 @@ def test_damping_ratio_input_equals_a_brake_assembled_at_that_ratio():
 
     from squeal.coupling import couple
     from squeal.eigen import spectrum
-    from squeal.fmu_export import brake_damping
+    from squeal.damping_terms import brake_damping
     from squeal.stationary import Damping
     from squeal.stationary.damping import damping_matrix
     from toy import toy_disc, toy_stationary

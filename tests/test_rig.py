@@ -1,4 +1,4 @@
-"""The virtual rig (squeal.rig): its truth physics, its noise, its CSVs, and the gap bench's accounting.
+"""The virtual rig (squeal.bench.rig): its truth physics, its noise, its CSVs, and the gap bench's accounting.
 
 The rig's Kirchhoff plate is checked against the library's exact Bessel plate (the
 independence check in the other direction: the diagnosis uses the Bessel plate, the rig its own
@@ -22,8 +22,8 @@ import pytest
 from squeal import AnnularPlate, InnerEdge
 from squeal.bench import Report
 from squeal.measurements import read_measurements
-from squeal.rig import EFFECTS, AsymmetricDisc, Noise, PointMass, RitzPlate, Row, generate_case, observe, write_case
-from squeal.rig.cases import PAPER_DISC
+from squeal.bench.rig import EFFECTS, AsymmetricDisc, Noise, PointMass, RitzPlate, Row, generate_case, observe, write_case
+from squeal.bench.rig.cases import PAPER_DISC
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -160,7 +160,7 @@ def test_friction_truth_time_domain_against_eigenvalues():
     # The time-domain growth rates (exact expm stepping + matrix pencil) against the eigenvalues
     # of the same modified Eq. 24, and without slope against the base model's. (Shares the coarse
     # brake build with test_every_effect_generates through the rig's cache.)
-    from squeal.rig.friction import squeal_rows
+    from squeal.bench.rig.friction import squeal_rows
 
     for slope in (0.0, 0.35):
         rows, info = squeal_rows(slope, max_modes=3)
@@ -180,11 +180,11 @@ def test_friction_truth_time_domain_against_eigenvalues():
 
 
 def test_rig_does_not_import_the_diagnosis():
-    code = ("import sys, numpy as np; from squeal.rig import generate_case; "
+    code = ("import sys, numpy as np; from squeal.bench.rig import generate_case; "
             "generate_case('none', np.random.default_rng(0), kind='disc'); generate_case('disc_asymmetry', np.random.default_rng(0)); "
             "bad = [m for m in sys.modules if m.startswith('squeal.gap')]; assert not bad, bad")
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT, timeout=120)
-    for p in (ROOT / "squeal" / "rig").glob("*.py"):
+    for p in (ROOT / "squeal" / "bench" / "rig").glob("*.py"):
         text = p.read_text()
         # nor the disc models the diagnosis fits (squeal.disc's package init loads them, the rig never uses them)
         assert not re.search(r"\bgap\b|mindlin|inplane|MindlinPlate|InPlaneDisc", text.split('"""', 2)[-1]), p.name
@@ -217,7 +217,7 @@ def _stand_in():
 
 
 def test_bench_accounting_with_a_stand_in(tmp_path):
-    from squeal.bench_gap import parameter_recovery, run_gap_bench
+    from squeal.bench.gap import parameter_recovery, run_gap_bench
 
     import io
     out = io.StringIO()
@@ -239,7 +239,7 @@ def test_bench_accounting_with_a_stand_in(tmp_path):
 
 # ----------------------------------------------------------------------------- spinning disc (gyroscopic truth)
 def test_centrifugal_prestress_equilibrium_and_boundary_conditions():
-    from squeal.rig.rotating import CentrifugalPrestress
+    from squeal.bench.rig.rotating import CentrifugalPrestress
 
     spin = 800.0
     p = CentrifugalPrestress(0.045, 0.133, 1.2e11, 0.211, 7200.0, spin)
@@ -275,7 +275,7 @@ def test_spinning_ritz_plate_southwell_form_and_rest_limit():
     rest = plate.modes(1, 6)
     zero = replace(plate, spin_rad_s=0.0).modes(1, 6)
     assert np.array_equal(zero.omega, rest.omega)  # Omega = 0 is the plate at rest, exactly
-    from squeal.rig.rotating import CentrifugalPrestress, geometric_stiffness
+    from squeal.bench.rig.rotating import CentrifugalPrestress, geometric_stiffness
 
     assert not np.any(geometric_stiffness(plate, 3, CentrifugalPrestress.of(plate, 0.0)))  # no prestress at rest
     for n in (0, 2, 5):
@@ -299,8 +299,8 @@ def test_spinning_ritz_plate_southwell_form_and_rest_limit():
 
 
 def test_gyroscopic_case_is_squeal_at_several_speeds():
-    from squeal.rig.rotating import spinning_system
-    from squeal.rig.friction import rig_brake
+    from squeal.bench.rig.rotating import spinning_system
+    from squeal.bench.rig.friction import rig_brake
 
     plate = RitzPlate(**PAPER_DISC)
     brake = rig_brake().brake

@@ -24,6 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from squeal.stationary.contact import pad_preload
+
 from .discframe import DiscFrame
 from .errors import TransientError
 from .estimate import estimate_mode
@@ -33,19 +35,9 @@ __all__ = ["ContactModel", "LimitCycle", "limit_cycle", "preload_from_pressure"]
 
 
 def preload_from_pressure(stationary, line_pressure: float, piston_area: float, contact_mask=None) -> np.ndarray:
-    """Static compression per active contact node (N): ``p A`` shared equally by each pad's nodes."""
-    p = float(line_pressure)
-    a = float(piston_area)
-    if not (np.isfinite(p) and p > 0 and np.isfinite(a) and a > 0):
-        raise TransientError(f"line pressure and piston area must be finite and > 0 but found {p}, {a}")
-    nc = len(stationary.contacts)
-    mask = np.ones(nc, dtype=bool) if contact_mask is None else np.asarray(contact_mask, dtype=bool)
-    pads = np.array(stationary.contacts.pad, dtype=object)[mask]
-    out = np.empty(pads.size)
-    for name in set(pads):
-        sel = pads == name
-        out[sel] = p * a / sel.sum()
-    return out
+    """Static compression per active contact node (N): ``p A`` shared equally by each pad's nodes
+    (:func:`squeal.stationary.contact.pad_preload`; bad input raises :class:`TransientError`)."""
+    return pad_preload(stationary, line_pressure, piston_area, contact_mask, error=TransientError)
 
 
 class ContactModel(DiscFrame):

@@ -1,6 +1,6 @@
 """``squeal bench gap``: the sim-to-real gap diagnosis on blind virtual-rig cases (issue 8).
 
-Cases are drawn with a fixed seed from :mod:`squeal.rig` (the truth generators), written as
+Cases are drawn with a fixed seed from :mod:`squeal.bench.rig` (the truth generators), written as
 measurement CSVs with their base-model TOML, and diagnosed by :func:`squeal.gap.diagnose`
 without the truth. One :class:`squeal.gap.GapModel` is built per base configuration and reused
 across the cases that share it. This module is the only one that imports both the rig and the
@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .bench import peak_rss_mib, register
+from .report import peak_rss_mib
 
 __all__ = ["BENCH_EFFECTS", "run_gap_bench", "parameter_recovery", "bench_gap"]
 
@@ -153,12 +153,12 @@ def run_gap_bench(report, *, effects=BENCH_EFFECTS, per_effect: int = CASES_PER_
     workdir : path, optional
         Where the cases' CSV and TOML go (default: a temporary folder, removed afterwards).
     """
-    from .config import load_config
-    from .measurements import read_measurements
+    from ..config import load_config
+    from ..measurements import read_measurements
     from .rig import write_case
 
     if api is None:
-        from . import gap as api
+        from .. import gap as api
     t_start = time.perf_counter()
     rng = np.random.default_rng(seed)
     t0 = time.perf_counter()
@@ -248,7 +248,6 @@ def run_gap_bench(report, *, effects=BENCH_EFFECTS, per_effect: int = CASES_PER_
     return summary
 
 
-@register("gap")
 def bench_gap(report):
     """Issue 8: 38 blind virtual-rig cases (8 effects x 4 + 6 none) through ``squeal.gap.diagnose``."""
     run_gap_bench(report)

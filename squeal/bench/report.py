@@ -1,6 +1,6 @@
-"""``squeal bench``: speed and memory, measured as ratios against a baseline run in the same process.
+"""The report of ``squeal bench``: the machine, timings, memory and targets of the benchmarks.
 
-Each benchmark is a function ``bench_NAME(report) -> None`` registered in :data:`BENCHMARKS`;
+Each benchmark is a function ``bench_NAME(report) -> None`` listed in :data:`squeal.bench.BENCHMARKS`;
 it records lines and numbers through the :class:`Report`. The machine is described first
 (processor, cores, memory, BLAS, and the BLAS thread pools in use with squeal's thread setting), so that a
 number can be read with its context.
@@ -17,18 +17,11 @@ from collections.abc import Callable
 from contextlib import contextmanager
 
 import numpy as np
+import scipy
 
-__all__ = ["Report", "BENCHMARKS", "register", "machine", "run"]
+from ..threads import blas_info, current
 
-BENCHMARKS: dict[str, Callable] = {}
-
-
-def register(name: str):
-    def deco(fn):
-        BENCHMARKS[name] = fn
-        return fn
-
-    return deco
+__all__ = ["Report", "machine", "peak_rss_mib", "best_of"]
 
 
 def machine() -> dict:
@@ -54,10 +47,6 @@ def machine() -> dict:
         blas = f"{b.get('name')} {b.get('version')}"
     except Exception:  # noqa: BLE001 - informational only
         pass
-    import scipy
-
-    from .threads import blas_info, current
-
     pools = blas_info()
     setting = current()
     return {
@@ -118,22 +107,3 @@ def best_of(fn: Callable, repeat: int = 3) -> float:
         fn()
         times.append(time.perf_counter() - t0)
     return min(times)
-
-
-def run(names: list[str], report: Report | None = None) -> Report:
-    """Run the named benchmarks (``all`` for every one)."""
-    from . import bench_suite  # noqa: F401 - registers the benchmarks
-
-    report = report or Report()
-    m = report.results["machine"]
-    report.line(f"machine: {m['cpu']}, {m['cores']} cores, {m['memory_gib']} GiB, Python {m['python']}, "
-                f"numpy {m['numpy']}, scipy {m['scipy']}, BLAS {m['blas']}")
-    libs = "; ".join(f"{d['library']} {d['version']} ({d['architecture']}, {d['threading_layer']}, {d['file']}): "
-                     f"{d['threads']} thread(s)" for d in m["blas_libraries"]) or "none found"
-    report.line(f"threads: {m['threads']['setting']}; thread pools (threadpoolctl): {libs}")
-    if names == ["all"] or not names:
-        names = list(BENCHMARKS)
-    for name in names:
-        report.line(f"\n== bench {name}")
-        BENCHMARKS[name](report)
-    return report

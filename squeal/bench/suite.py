@@ -1,4 +1,4 @@
-"""The benchmarks of ``squeal bench`` (registered into :data:`squeal.bench.BENCHMARKS`)."""
+"""The benchmarks of ``squeal bench`` but ``gap`` (listed in :data:`squeal.bench.BENCHMARKS`)."""
 
 from __future__ import annotations
 
@@ -9,10 +9,9 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
-from .bench import best_of, peak_rss_mib, register
-from .eigen import companion_attainable_accuracy
-from .system import _dense
-from . import bench_gap  # noqa: F401 - registers 'gap' (issue 8)
+from .report import best_of, peak_rss_mib
+from ..eigen import companion_attainable_accuracy
+from ..system import _dense
 
 # The eigen benchmark's model is built once per process and shared.
 _MODEL = {}
@@ -20,8 +19,8 @@ _MODEL = {}
 
 def _default_model(report):
     if "model" not in _MODEL:
-        from .analysis import build_model
-        from .config import default_config
+        from ..analysis import build_model
+        from ..config import default_config
 
         t0 = time.perf_counter()
         _MODEL["model"] = build_model(default_config(), projected=True)
@@ -54,11 +53,10 @@ def _attainable_accuracy(sys_pencil, sys_real):
     return ((lam[pn], eps * kn[pn] / yBx[pn] / np.abs(lam[pn])), (lf[pf], af[pf]))
 
 
-@register("eigen")
 def bench_eigen(report):
     """Issue 4: full solve vs naive QZ; projected path accuracy; re-evaluation; 200-point sweep."""
-    from .eigen import solve_pencil, solve_pencil_scaled, solve_standard, spectrum
-    from .sweep import sweep
+    from ..eigen import solve_pencil, solve_pencil_scaled, solve_standard, spectrum
+    from ..sweep import sweep
 
     model = _default_model(report)
     system = model.brake.system
@@ -67,7 +65,7 @@ def bench_eigen(report):
     n = system.n
     report.line(f"  coupled DOFs n = {n} (first-order pencil {2 * n} x {2 * n}); projected basis {model.projected.basis.shape[1]}")
     # (a) full solve against the naive scipy.linalg.eig(A, B) of the Appendix A pencil, complex form
-    from .coupling import couple
+    from ..coupling import couple
 
     b = model.brake
     cplx = couple(b.stationary, b.disc, damping=b.damping, contact_mask=b.contact_mask, mu_profile=b.mu_profile, real=False)
@@ -148,7 +146,6 @@ def bench_eigen(report):
     report.record("peak_rss_mib", peak_rss_mib())
 
 
-@register("stationary")
 def bench_stationary(report):
     """Issue 3: build and Craig-Bampton-reduce the default and the fine reference brake.
 
@@ -165,9 +162,9 @@ def bench_stationary(report):
     """
     import os
 
-    from .stationary.brake import reference_brake
-    from .stationary.linsolve import pardiso_available
-    from .stationary.reduction import SPLU_AUTO_LIMIT, craig_bampton
+    from ..stationary.brake import reference_brake
+    from ..stationary.linsolve import pardiso_available
+    from ..stationary.reduction import SPLU_AUTO_LIMIT, craig_bampton
 
     for mesh, limit_s in (("default", 30.0), ("fine", 300.0)):
         fine = mesh == "fine"
@@ -207,7 +204,7 @@ def _bench_reduction_accuracy(report, model, red, mesh: str, band_top_hz: float 
     """Reduced frequencies below the band top against the full sparse model (eigsh), and plain CB beside them."""
     import scipy.sparse.linalg as spla
 
-    from .stationary.reduction import _factorize_spd, craig_bampton
+    from ..stationary.reduction import _factorize_spd, craig_bampton
 
     t0 = time.perf_counter()
     K = model.stiffness_matrix().tocsc()
@@ -245,7 +242,6 @@ def _bench_reduction_accuracy(report, model, red, mesh: str, band_top_hz: float 
                   bool(err.max() <= 5e-3 and err.min() > -1e-4), f"max {100 * err.max():.4f} %")
 
 
-@register("fmu")
 def bench_fmu(report):
     """Issue 6: a doStep with changed inputs on the default brake's projected system, and the build."""
     from fmu.bench import bench_fmu as run_fmu
@@ -259,12 +255,11 @@ def bench_fmu(report):
     report.target("FMU build under 30 s", r["build_s"] < 30, f"{r['build_s']:.2f} s (frozen model built beforehand)")
 
 
-@register("transient")
 def bench_transient(report):
     """Issue 5: verification of the default case, and solve_ivp against exact expm stepping."""
     from transient import benchmark_expm, verify
 
-    from .minimal import two_dof, two_dof_threshold
+    from ..minimal import two_dof, two_dof_threshold
 
     sys2 = two_dof(c=0.0)
     r = benchmark_expm(sys2.at(sys2.point(1.3 * two_dof_threshold(), 0.0)), t_end=0.05)
@@ -289,13 +284,12 @@ def bench_transient(report):
                   ok and time.perf_counter() - t0 < 60, detail)
 
 
-@register("propensity")
 def bench_propensity(report):
     """Issue 9: Monte Carlo samples per second on the default brake (1, 2 local workers, 2-worker LocalCluster)."""
-    from .analysis import build_model
-    from .config import default_config
-    from .eigen import spectrum
-    from .propensity import DaskExecutor, LocalExecutor, SerialExecutor, brake_evaluator, run_propensity, spec_from_config
+    from ..analysis import build_model
+    from ..config import default_config
+    from ..eigen import spectrum
+    from ..propensity import DaskExecutor, LocalExecutor, SerialExecutor, brake_evaluator, run_propensity, spec_from_config
 
     model = _default_model(report)
     cfg = default_config()
@@ -321,8 +315,8 @@ def bench_propensity(report):
         n_u = int(np.sum(inb.real > 1e-9 * np.abs(inb))), int(ref.unstable_mask().sum())
         return df, ds, len(i) == len(ref), n_u
 
-    from .config import plate_from_config
-    from .fmu_export import brake_damping, with_damping
+    from ..config import plate_from_config
+    from ..damping_terms import brake_damping, with_damping
 
     dc = cfg["disc"]
     disc = plate_from_config(cfg).modes(nodal_circles=dc["nodal_circles"], max_nodal_diameters=dc["max_nodal_diameters"])
@@ -398,11 +392,10 @@ def bench_propensity(report):
                   + ", ".join(f"{k} {v[0]:.1f}/s" for k, v in rows.items()) + ")")
 
 
-@register("disc")
 def bench_disc(report):
     """Issue 7: all modes up to 16 kHz of the default top-hat disc (axisymmetric solid) against the Kirchhoff plate."""
-    from .disc import AnnularPlate, InnerEdge
-    from .disc.axisymmetric import KINDS, TopHatDisc
+    from ..disc import AnnularPlate, InnerEdge
+    from ..disc.axisymmetric import KINDS, TopHatDisc
 
     f_max = 16e3
     disc = TopHatDisc()
@@ -431,7 +424,7 @@ def bench_disc(report):
     report.target("all top-hat modes up to 16 kHz", len(modes) > 0 and modes.frequency_hz.max() < f_max,
                   f"{len(modes)} modes, highest {modes.frequency_hz.max():.0f} Hz, {t_ax:.2f} s")
     try:  # the slow test: a 3-D solid (scikit-fem, 20-node hexahedra) of the same disc
-        from .disc.axisymmetric import solid_3d_comparison
+        from ..disc.axisymmetric import solid_3d_comparison
 
         t0 = time.perf_counter()
         rows = solid_3d_comparison(disc, families=range(5), band_hz=9000.0, element_size=0.004, sectors=16)
@@ -447,7 +440,6 @@ def bench_disc(report):
                   f"{len(rows)} modes, max {100 * max(errs):.2f} %, 3-D model {t_3d:.1f} s")
 
 
-@register("threads")
 def bench_threads(report):
     """Issue 14: the same solves with one BLAS thread and with the BLAS default (one per core), in this process.
 
@@ -456,8 +448,8 @@ def bench_threads(report):
     """
     from threadpoolctl import threadpool_limits
 
-    from .eigen import solve_standard, spectrum
-    from .threads import DEFAULT_THREADS, current
+    from ..eigen import solve_standard, spectrum
+    from ..threads import DEFAULT_THREADS, current
 
     model = _default_model(report)
     point = model.point(0.7, 6.2)

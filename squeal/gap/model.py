@@ -341,7 +341,7 @@ class GapModel:
         V = model.projected.basis
         brake = model.brake
         if name == "stationary_damping":
-            from ..fmu_export import stationary_damping_terms
+            from ..damping_terms import stationary_damping_terms
 
             term = stationary_damping_terms(brake, brake.disc, V)
             if term is None:
@@ -390,7 +390,7 @@ class GapModel:
         if key in self._spectra:
             return self._spectra[key]
         from ..eigen import spectrum
-        from ..fmu_export import with_damping
+        from ..damping_terms import with_damping
         from ..parametric import ParametricSystem
 
         disc = tuple(sorted((k, float(v)) for k, v in changes.items() if k in DISC_CHANGES))

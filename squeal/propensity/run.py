@@ -4,7 +4,7 @@ An *evaluator* is a picklable callable ``evaluator(values: dict) -> eigenvalues`
 1/s; one of each conjugate pair or all, only omega > 0 is used). :class:`SystemEvaluator`
 re-evaluates any :class:`~squeal.parametric.ParametricSystem` (the 2-DOF model of
 :mod:`squeal.minimal`, or a projected brake); :func:`brake_evaluator` adds the damping ratios as
-inputs (the unit-ratio terms of :func:`squeal.fmu_export.brake_damping`). Every sample is a
+inputs (the unit-ratio terms of :func:`squeal.damping_terms.brake_damping`). Every sample is a
 weighted sum of stored matrices and one eigenvalue solve; nothing is re-assembled.
 
 Executors ship the evaluator to each worker once: :class:`LocalExecutor` by the process
@@ -69,7 +69,7 @@ class SystemEvaluator:
     mu, omega : float
         Values of mu and Omega (rad/s) when they are not sampled.
     disc_damping, stationary_damping : DampingTerms, optional
-        Unit-ratio damping terms (:func:`squeal.fmu_export.brake_damping`, projected on the
+        Unit-ratio damping terms (:func:`squeal.damping_terms.brake_damping`, projected on the
         system's basis); they make ``disc_damping_ratio`` / ``stationary_damping_ratio`` inputs.
     fingerprint : str
         Hash of the stored matrices (part of the resume check).
@@ -114,7 +114,7 @@ class SystemEvaluator:
 
     def __call__(self, values: dict) -> np.ndarray:
         from ..eigen import spectrum
-        from ..fmu_export import with_damping
+        from ..damping_terms import with_damping
 
         values = dict(values)
         mu = values.pop("mu", self.mu)
@@ -133,10 +133,10 @@ def brake_evaluator(model, cfg: dict, omega: float | None = None) -> SystemEvalu
 
     mu and Omega default to the configuration's first friction coefficient and last disc speed
     (where the projection basis is enriched); the damping ratios are inputs through the
-    unit-ratio terms projected on the same basis (exact, see :mod:`squeal.fmu_export`).
+    unit-ratio terms projected on the same basis (exact, see :mod:`squeal.damping_terms`).
     """
     from ..config import plate_from_config
-    from ..fmu_export import brake_damping
+    from ..damping_terms import brake_damping
 
     if model.projected is None:
         raise ParameterError("brake_evaluator: the model has no projected system (build_model(cfg, projected=True))")

@@ -50,6 +50,7 @@ from .model import StationaryModel
 
 __all__ = [
     "ContactResult",
+    "pad_preload",
     "solve_contact",
     "static_contact",
     "STATIC_SPRINGS",
@@ -64,6 +65,27 @@ __all__ = [
 #: prescribed (the fluid column carries it, its stiffness is a dynamic property) and the
 #: floating calliper slides on its pins.
 STATIC_SPRINGS = {"brake_fluid": 0.0, "guide_pin_z": 0.0}
+
+
+def pad_preload(stationary, line_pressure: float, piston_area: float, contact_mask=None, *,
+                error: type = ParameterError) -> np.ndarray:
+    """Static compression per active contact node (N): ``p A`` shared equally by each pad's nodes.
+
+    Bad input raises *error* (callers outside squeal raise their own kind, e.g. the transient
+    module's ``TransientError``).
+    """
+    p = float(line_pressure)
+    a = float(piston_area)
+    if not (np.isfinite(p) and p > 0 and np.isfinite(a) and a > 0):
+        raise error(f"line pressure and piston area must be finite and > 0 but found {p}, {a}")
+    nc = len(stationary.contacts)
+    mask = np.ones(nc, dtype=bool) if contact_mask is None else np.asarray(contact_mask, dtype=bool)
+    pads = np.array(stationary.contacts.pad, dtype=object)[mask]
+    out = np.empty(pads.size)
+    for name in set(pads):
+        sel = pads == name
+        out[sel] = p * a / sel.sum()
+    return out
 
 
 @dataclass(frozen=True)

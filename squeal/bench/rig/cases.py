@@ -3,14 +3,14 @@
 Each generator draws the size of its effect from the random generator it is given, computes
 the "true" test data with physics written apart from the diagnosis (the rig's own Legendre-Ritz
 plate, the axisymmetric 3-D solid of :mod:`squeal.disc.axisymmetric`, a rebuilt reference
-brake), adds measurement noise (:mod:`squeal.rig.measure`) and returns a :class:`RigCase`: the
+brake), adds measurement noise (:mod:`squeal.bench.rig.measure`) and returns a :class:`RigCase`: the
 CSV text, the model configuration the diagnosis should take as its base (TOML), and the truth.
 
 Effects (``EFFECTS``):
 
 ``none``
     Disc modal test: the paper's disc as a Kirchhoff plate, clamped inner edge, from
-    :class:`~squeal.rig.ritz.RitzPlate`. Assembly modal test (``kind="assembly"``): the coarse
+    :class:`~squeal.bench.rig.ritz.RitzPlate`. Assembly modal test (``kind="assembly"``): the coarse
     reference brake as the base model builds it (pad modulus 8 GPa, damping ratio 0.001).
 ``hub_flexibility``
     The disc bolted to a flexible hub: the axisymmetric solid of the paper's annulus with its
@@ -27,7 +27,7 @@ Effects (``EFFECTS``):
     annulus in the observed band, as a modal test sees them; some carry a nodal-diameter label.
 ``disc_asymmetry``
     1-3 balancing masses (total 8-40 g, 1-6 per mille of the disc mass) near the outer edge:
-    :class:`~squeal.rig.ritz.AsymmetricDisc`; every doublet splits.
+    :class:`~squeal.bench.rig.ritz.AsymmetricDisc`; every doublet splits.
 ``pad_stiffness``
     Assembly modal test (Omega = 0, mu = 0) of a reference brake rebuilt with a friction-material
     modulus drawn log-uniformly in 0.6-0.87 or 1.15-1.5 times 8 GPa (through the build, not the
@@ -40,13 +40,13 @@ Effects (``EFFECTS``):
     Squeal rows (frequency and growth rate, at Omega = 6.2 rad/s and mu = 0.7 and 0.5) of the coarse
     brake with ``mu(v) = mu0 + mu' (v - v0)``, mu' drawn in [0.05, 0.4] or [-0.12, -0.04] s/m (half
     the cases each; a steeper falling law makes the pads' tangential DOFs diverge), growth rates measured
-    from time series of the transient module (:mod:`squeal.rig.friction`). The no-effect variant
+    from time series of the transient module (:mod:`squeal.bench.rig.friction`). The no-effect variant
     (``kind="squeal"``) is the same with mu' = 0.
 ``gyroscopic``
     Squeal rows (frequency and growth rate, mu = 0.7) at four disc speeds, 6.2 rad/s and 1/3, 2/3
     and 1 times a top speed drawn uniformly in 900-1500 rad/s, of the coarse brake whose disc
     modal stiffnesses carry the rotating-frame centrifugal stiffening of the spinning Ritz plate
-    (:mod:`squeal.rig.rotating`: Lame prestress of the annulus, its geometric stiffness; the
+    (:mod:`squeal.bench.rig.rotating`: Lame prestress of the annulus, its geometric stiffness; the
     Southwell coefficients lambda_0n of the paper's disc run from 1.4 (n = 0) to 19 (n = 9)).
     The effect grows with Omega^2: at 600 rad/s the disc modes above 3 kHz move by under 0.3 %,
     inside the 0.2-0.5 % scatter, hence the higher speeds (the (0,4)-(0,6) modes move by 0.7-1.7 %
@@ -68,8 +68,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ParameterError, nearest
-from ..io import atomic_write
+from ...errors import ParameterError, nearest
+from ...io import atomic_write
 from .measure import Noise, Row, observe, to_csv
 from .ritz import AsymmetricDisc, PointMass, RitzPlate
 
@@ -154,7 +154,7 @@ def _ritz(thickness: float = PAPER_DISC["thickness"]) -> dict:
 
 
 def _solid_modes(thickness: float, support=None, per_family: int = 4):
-    from ..disc.axisymmetric import HubSupport, TopHatDisc
+    from ...disc.axisymmetric import HubSupport, TopHatDisc
 
     d = TopHatDisc.annulus(PAPER_DISC["inner_radius"], PAPER_DISC["outer_radius"], thickness,
                            PAPER_DISC["youngs_modulus"], PAPER_DISC["poissons_ratio"], PAPER_DISC["density"],
@@ -199,7 +199,7 @@ def _none_disc(rng, size):
 
 
 def _hub(rng, size):
-    from ..disc.axisymmetric import HubSupport
+    from ...disc.axisymmetric import HubSupport
 
     h = PAPER_DISC["thickness"]
     clamped = _out_of_plane(_solid_clamped(h))
@@ -272,7 +272,7 @@ def _asymmetry(rng, size):
 @functools.cache
 def _assembly_truth(pad_modulus: float, damping_ratio: float) -> tuple:
     """(frequency_hz, sigma_per_s, dominant l or -1) of the identified modes of the rebuilt coarse brake."""
-    from ..analysis import solve_point
+    from ...analysis import solve_point
     from .friction import rig_brake
 
     model = rig_brake(float(pad_modulus), float(damping_ratio), _PRESSURE)
@@ -374,7 +374,7 @@ def generate_case(effect: str, rng: np.random.Generator, *, size: float | None =
         range, see each generator); for ``pad_stiffness`` and ``friction_velocity_slope`` in [-1, 1]
         (the sign: softer/stiffer pads, falling/rising friction law).
     noise : Noise, optional
-        Measurement noise (default :class:`~squeal.rig.measure.Noise`()).
+        Measurement noise (default :class:`~squeal.bench.rig.measure.Noise`()).
     kind : {"disc", "assembly", "squeal"}, optional
         For ``none`` only: a disc or an assembly modal test or squeal tests (default: drawn, 1/3 each).
     squeal_modes : int

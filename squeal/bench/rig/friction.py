@@ -44,8 +44,8 @@ def rig_brake(pad_modulus: float = 8.0e9, damping_ratio: float = 0.001, pressure
     With the defaults it is exactly the brake the rig's base configuration describes (static
     contact at the configuration's first mu and speed).
     """
-    from ..analysis import build_model
-    from ..config import validate
+    from ...analysis import build_model
+    from ...config import validate
 
     cfg = validate({"stationary": {"mesh": "coarse", "pad_modulus": float(pad_modulus)},
                     "analysis": {"stationary_damping_ratio": float(damping_ratio)},
@@ -58,8 +58,8 @@ def _base_brake(pressure: float):
     """The base coarse brake, N_j and the pad theta DOFs of the active contacts."""
     from transient import DiscFrameModel
 
-    from ..stationary.brake import build_reference_brake
-    from ..stationary.damping import damping_matrix
+    from ...stationary.brake import build_reference_brake
+    from ...stationary.damping import damping_matrix
 
     brake = rig_brake(pressure=pressure).brake
     area = build_reference_brake("coarse").piston_area
@@ -76,7 +76,7 @@ def _base_brake(pressure: float):
 
 @functools.cache
 def _base(omega: float, mu: float, pressure: float):
-    from ..eigen import solve_standard, spectrum
+    from ...eigen import solve_standard, spectrum
 
     brake, forces, iv = _base_brake(pressure)
     point = brake.system.point(mu, omega)
@@ -86,7 +86,7 @@ def _base(omega: float, mu: float, pressure: float):
 
 def slope_system(slope: float, *, omega: float = 6.2, mu: float = 0.7, pressure: float = 1.0e6):
     """(Eq. 24 at the point with the friction-slope damping added, the base spectrum in the band)."""
-    from ..system import SecondOrderSystem
+    from ...system import SecondOrderSystem
 
     brake, point, spec, forces, iv = _base(float(omega), float(mu), float(pressure))
     sys0 = brake.system.at(point)
@@ -115,7 +115,7 @@ def squeal_rows(slope: float, *, omega: float = 6.2, mu: float = 0.7, pressure: 
     from transient.linear import LinearModel, mode_state, simulate_system
     from transient.verify import span_for
 
-    from ..eigen import solve_standard, spectrum
+    from ...eigen import solve_standard, spectrum
 
     system, base = slope_system(slope, omega=omega, mu=mu, pressure=pressure)
     spec = spectrum(system, solve_standard).band(*_BAND_HZ)

@@ -31,26 +31,14 @@ import numpy as np
 import scipy.linalg
 from numpy.polynomial import legendre as npleg
 
-from ..checks import nonnegative, positive
-from ..errors import ParameterError
+from ...checks import nonnegative, positive
+from ...errors import ParameterError
+from .legendre import legendre_table
+from .rotating import CentrifugalPrestress, geometric_stiffness
 
 __all__ = ["RitzPlate", "RitzModes", "AsymmetricDisc", "PointMass"]
 
 _SHIFT = 1.0e4  # rad^2/s^2 (~16 Hz): shift of the inverted eigenproblem
-
-
-@functools.cache
-def _legendre_table(degree: int, npts: int):
-    """Gauss points x, weights and orthonormal P_j with derivatives 0..2 at x and at x = -1."""
-    x, wx = npleg.leggauss(npts)
-    pts = np.concatenate([x, [-1.0]])
-    out = np.zeros((3, degree + 1, pts.size))
-    for j in range(degree + 1):
-        c = np.zeros(j + 1)
-        c[j] = math.sqrt(j + 0.5)
-        for d in range(min(j, 2) + 1):
-            out[d, j] = npleg.legval(pts, npleg.legder(c, d))
-    return x, wx, out
 
 
 @dataclass(frozen=True)
@@ -113,7 +101,7 @@ class RitzPlate:
         orders 0..20, see the tests).
     spin_rad_s : float
         Disc speed Omega (rad/s): the centrifugal prestress's geometric stiffness
-        (:mod:`squeal.rig.rotating`, hub fixed in-plane, rim free) joins the stiffness, and the
+        (:mod:`squeal.bench.rig.rotating`, hub fixed in-plane, rim free) joins the stiffness, and the
         frequencies are those of the rotating frame; 0 is the plate at rest.
     """
 
@@ -157,7 +145,7 @@ class RitzPlate:
 
     def _basis(self, which: str):
         """Basis and r-derivatives 0..2 at the Gauss radii ('gauss') or at r = a ('edge')."""
-        x, _, p = _legendre_table(self.degree, self.degree + 40)
+        x, _, p = legendre_table(self.degree, self.degree + 40)
         p = p[:, :, :-1] if which == "gauss" else p[:, :, -1:]
         xs = x if which == "gauss" else np.array([-1.0])
         if self.clamped:
@@ -182,7 +170,7 @@ class RitzPlate:
     def matrices(self, n: int) -> tuple[np.ndarray, np.ndarray]:
         """Ritz stiffness and mass matrices of order *n* (per unit angle factor)."""
         a, b, nu = self.inner_radius, self.outer_radius, self.poissons_ratio
-        x, wx, _ = _legendre_table(self.degree, self.degree + 40)
+        x, wx, _ = legendre_table(self.degree, self.degree + 40)
         r = a + 0.5 * (b - a) * (x + 1)
         w = wx * 0.5 * (b - a) * r
         W0, W1, W2 = self._basis("gauss")
@@ -198,8 +186,6 @@ class RitzPlate:
             e0, e1, _ = self._basis("edge")[:, :, 0]
             K = K + self.k_w * a * np.outer(e0, e0) + self.k_phi * a * np.outer(e1, e1)
         if self.spin_rad_s != 0.0:
-            from .rotating import CentrifugalPrestress, geometric_stiffness
-
             K = K + geometric_stiffness(self, n, CentrifugalPrestress.of(self, self.spin_rad_s))
         return K, M
 

@@ -17,7 +17,7 @@ both proportional to q.
 Geometric stiffness (rotating frame): the membrane prestress adds the strain energy
 ``U_g = h/2 int int (sigma_r w_r^2 + sigma_theta (w_theta / r)^2) r dr dtheta``; for
 ``w = W(r) cos n theta`` and per unit angle factor (the convention of
-:class:`~squeal.rig.ritz.RitzPlate`) the Ritz matrix is::
+:class:`~squeal.bench.rig.ritz.RitzPlate`) the Ritz matrix is::
 
     K_g = h int (sigma_r W' W'^T + sigma_theta n^2 W W^T / r^2) r dr
 
@@ -43,8 +43,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..checks import positive
-from ..errors import ParameterError
+from ...checks import positive
+from ...errors import ParameterError
+from .legendre import legendre_table
 from .measure import Row
 
 __all__ = ["CentrifugalPrestress", "geometric_stiffness", "stiffening", "spinning_squeal_rows"]
@@ -85,7 +86,7 @@ class CentrifugalPrestress:
 
     @classmethod
     def of(cls, plate, spin_rad_s: float) -> "CentrifugalPrestress":
-        """The prestress of a :class:`~squeal.rig.ritz.RitzPlate`'s annulus at *spin_rad_s*."""
+        """The prestress of a :class:`~squeal.bench.rig.ritz.RitzPlate`'s annulus at *spin_rad_s*."""
         return cls(plate.inner_radius, plate.outer_radius, plate.youngs_modulus, plate.poissons_ratio, plate.density,
                    float(spin_rad_s))
 
@@ -124,12 +125,10 @@ def geometric_stiffness(plate, n: int, prestress: CentrifugalPrestress) -> np.nd
     """Ritz geometric-stiffness matrix of order *n* (per unit angle factor) of *plate* under *prestress*.
 
     ``K_g = h int (sigma_r W' W'^T + sigma_theta n^2 W W^T / r^2) r dr`` on the plate's Gauss
-    rule and basis (:meth:`~squeal.rig.ritz.RitzPlate.matrices` adds it when ``spin_rad_s != 0``).
+    rule and basis (:meth:`~squeal.bench.rig.ritz.RitzPlate.matrices` adds it when ``spin_rad_s != 0``).
     """
-    from .ritz import _legendre_table
-
     a, b = plate.inner_radius, plate.outer_radius
-    x, wx, _ = _legendre_table(plate.degree, plate.degree + 40)
+    x, wx, _ = legendre_table(plate.degree, plate.degree + 40)
     r = a + 0.5 * (b - a) * (x + 1)
     w = wx * 0.5 * (b - a) * r
     W0, W1, _ = plate._basis("gauss")
@@ -158,7 +157,7 @@ def stiffening(plate, spin_rad_s: float, k, n) -> np.ndarray:
 
 def spinning_system(plate, spin_rad_s: float, *, mu: float, pressure: float):
     """Eq. 24 of the rig's coarse brake at (mu, Omega) with the disc's rotating-frame stiffening added."""
-    from ..system import SecondOrderSystem
+    from ...system import SecondOrderSystem
     from .friction import rig_brake
 
     brake = rig_brake(pressure=pressure).brake
@@ -177,7 +176,7 @@ def spinning_squeal_rows(plate, speeds, *, mu: float = 0.7, pressure: float = 1.
 
     Each row: frequency (Hz), growth rate sigma_per_s (1/s) of the eigenvalue, the speed and mu.
     """
-    from ..eigen import solve_standard, spectrum
+    from ...eigen import solve_standard, spectrum
 
     rows = []
     for spin in speeds:
