@@ -9,10 +9,11 @@ from pathlib import Path
 
 import numpy as np
 
-from squeal.eigen import spectrum
-from squeal.parametric import ParametricSystem
+from squeal.core.eigen import spectrum
+from squeal.core.parametric import ParametricSystem
 
 from .build import build_fmu
+from squeal.core.parametric import Term
 
 __all__ = ["BUILD_TARGET_S", "STEP_TARGET_S", "bench_fmu"]
 
@@ -105,8 +106,6 @@ def synthetic_system(n: int, n_springs: int = 8, seed: int = 0) -> ParametricSys
 
     M = I + mu M1, C = C0 + mu C1 + Omega G, K = K0 + mu K1 + Omega K2 + Omega^2 K3 + sum k_j K_j.
     """
-    from squeal.parametric import Term
-
     rng = np.random.default_rng(seed)
 
     def sym(scale):

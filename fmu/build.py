@@ -1,6 +1,6 @@
 """Build an FMI 2.0 co-simulation FMU of a frozen squeal model with pythonfmu, and fix what pythonfmu leaves out.
 
-:func:`build_fmu` freezes a :class:`~squeal.parametric.ParametricSystem` (its separate mu,
+:func:`build_fmu` freezes a :class:`~squeal.core.parametric.ParametricSystem` (its separate mu,
 Omega and spring terms, plus the damping terms at unit ratio) into ``resources/terms.npz``,
 describes the variables in ``resources/interface.json``, packages :mod:`fmu.slave` under a
 module name unique to the frozen model, and then rewrites the ``modelDescription.xml`` that
@@ -12,7 +12,7 @@ pythonfmu 0.7.0 wrote:
   recomputed in fmi2DoStep) and ``InitialUnknowns`` listing every output, depending on every
   input and parameter (pythonfmu writes no InitialUnknowns, which fmpy's validation reports);
 * start values written with ``repr`` (shortest round-trip) instead of pythonfmu's ``%.16g``;
-* ``min`` / ``max`` on every input: mu and Omega within the ranges ``squeal.config`` accepts for
+* ``min`` / ``max`` on every input: mu and Omega within the ranges ``squeal.model.config`` accepts for
   ``[analysis] friction_coefficient`` and ``disc_speeds``, every stiffness in [0, k_max] with
   k_max from the conditioning of the frozen model (:func:`conditioning_limits`).
 
@@ -42,19 +42,21 @@ import numpy as np
 import scipy.linalg
 
 from squeal.checks import finite as _finite
-from squeal.config import SCHEMA as _SCHEMA
+from squeal.model.config import SCHEMA as _SCHEMA
 from squeal.errors import ParameterError, SquealError
-from squeal.damping_terms import DampingTerms
-from squeal.parametric import ParametricSystem
+from squeal.core.damping_terms import DampingTerms
+from squeal.core.parametric import ParametricSystem
 
 from . import slave_core as _core
 from .freeze import freeze
+import struct
+from squeal.io import atomic_write
 
 __all__ = ["UNITS", "build_fmu", "conditioning_limits", "fix_model_description", "fix_model_description3", "interface",
            "interface3", "patch_exit_crash"]
 
 #: The ranges of the inputs mu and Omega (rad/s): those of ``[analysis] friction_coefficient`` and
-#: ``disc_speeds`` in squeal.config, so an FMU accepts every operating point a configuration may name.
+#: ``disc_speeds`` in squeal.model.config, so an FMU accepts every operating point a configuration may name.
 MU_RANGE = (_SCHEMA["analysis"]["friction_coefficient"].low, _SCHEMA["analysis"]["friction_coefficient"].high)
 OMEGA_RANGE = (_SCHEMA["analysis"]["disc_speeds"].low, _SCHEMA["analysis"]["disc_speeds"].high)
 
@@ -394,13 +396,13 @@ def build_fmu(system: ParametricSystem, path, *, n_outputs: int = 20, band_hz=(0
     band_hz : (float, float)
         Start values of the parameters ``band_low``, ``band_high`` (Hz).
     disc_damping, stationary_damping : DampingTerms, optional
-        The damping terms at unit ratio (:func:`squeal.damping_terms.brake_damping`); each one given
+        The damping terms at unit ratio (:func:`squeal.core.damping_terms.brake_damping`); each one given
         adds the parameter ``disc_damping_ratio`` / ``stationary_damping_ratio`` with its ratio as
         the start value. Without them the damping stays as frozen in *system*.
     spring_units : mapping, optional
         Unit per spring, ``"N/m"`` (default) or ``"N m/rad"``; ``friction_layer_factor`` is "1".
     spring_descriptions : mapping, optional
-        Text per spring (:func:`squeal.damping_terms.spring_metadata`).
+        Text per spring (:func:`squeal.core.damping_terms.spring_metadata`).
     mu, omega : float
         Start values of the inputs mu and omega (rad/s). Spring start values are the system's.
     model_name : str
@@ -433,7 +435,7 @@ def build_fmu(system: ParametricSystem, path, *, n_outputs: int = 20, band_hz=(0
         raise ParameterError(f"the FMU path must end in .fmu but found '{path}'")
     for d, what in ((disc_damping, "disc_damping"), (stationary_damping, "stationary_damping")):
         if d is not None and not isinstance(d, DampingTerms):
-            raise ParameterError(f"{what} must be a DampingTerms (squeal.damping_terms.brake_damping) or None")
+            raise ParameterError(f"{what} must be a DampingTerms (squeal.core.damping_terms.brake_damping) or None")
     try:
         if fmi_version == 3:
             from pythonfmu3.builder import FmuBuilder
@@ -524,8 +526,6 @@ def patch_exit_crash(so: bytes) -> bytes:
     host), on ``dlclose`` as at exit, so returning at once from the ELF destructor is safe. The
     first instruction after an ``endbr64`` landing pad becomes ``ret``.
     """
-    import struct
-
     data = bytearray(so)
     if data[:4] != b"\x7fELF" or data[4] != 2 or data[5] != 1:  # 64-bit little-endian ELF only
         return so
@@ -556,8 +556,6 @@ def _rewrite(raw: Path, dest: Path, variables: list[dict], fix) -> None:
 
     (:func:`squeal.io.atomic_write`: the umask's file mode; a full disk is an OutputError naming *dest*.)
     """
-    from squeal.io import atomic_write
-
     def write(tmp):
         with zipfile.ZipFile(raw) as zin, zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zout:
             for item in zin.infolist():

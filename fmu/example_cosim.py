@@ -24,26 +24,25 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import dataclasses
 import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from fmu.build import build_fmu
+from squeal.core.coupling import couple
+from squeal.core.damping_terms import brake_damping, spring_metadata
+from squeal.stationary import Damping
+from squeal.stationary.damping import damping_matrix
 
 HERE = Path(__file__).resolve().parent
 
 
 def demo_fmu(path: Path) -> Path:
     """The FMU of the synthetic brake of tests/toy.py (back-plate spring 1e7 N/m, modal damping 0.2 %)."""
-    import dataclasses
-
     sys.path.insert(0, str(HERE.parent / "tests"))
-    from toy import toy_disc, toy_stationary
-
-    from fmu.build import build_fmu
-    from squeal.coupling import couple
-    from squeal.damping_terms import brake_damping, spring_metadata
-    from squeal.stationary import Damping
-    from squeal.stationary.damping import damping_matrix
+    from toy import toy_disc, toy_stationary  # the test suite's synthetic brake, not an installed module
 
     st = dataclasses.replace(toy_stationary(back=1e7), damping=Damping("modal", 0.002))
     disc = toy_disc()

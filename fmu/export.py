@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import time
 
-from squeal.analysis import build_model
-from squeal.damping_terms import brake_damping, spring_metadata
+from squeal.model import build as model_build
+from squeal.core.damping_terms import brake_damping, spring_metadata
 from squeal.errors import ParameterError
 
 from .build import _model_identifier, build_fmu
@@ -15,7 +15,7 @@ __all__ = ["build_from_config"]
 
 def build_from_config(cfg: dict, path, *, n_outputs: int = 20, model_name: str = "SquealBrake", progress=None,
                       model=None, fmi_version: int = 2):
-    """``squeal fmu build``: build_model(cfg, projected=True), then :func:`fmu.build.build_fmu` of its projected system.
+    """``squeal fmu build``: model_build.build_model(cfg, projected=True), then :func:`fmu.build.build_fmu` of its projected system.
 
     The disc and stationary damping ratios become parameters (exact, see the module docstring),
     the band limits come from ``[analysis] band_hz``, the start values of mu and Omega from the
@@ -32,7 +32,7 @@ def build_from_config(cfg: dict, path, *, n_outputs: int = 20, model_name: str =
     _model_identifier(model_name)
     t0 = time.perf_counter()
     if model is None:
-        model = build_model(cfg, projected=True, progress=say)
+        model = model_build.build_model(cfg, projected=True, progress=say)
     if model.projected is None:
         raise ParameterError("build_from_config: the model has no projected system")
     say("damping terms")

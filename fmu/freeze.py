@@ -1,9 +1,9 @@
 """Freezing a parametric brake model for the FMU: the arrays of ``terms.npz``.
 
 The FMU (:func:`fmu.build.build_fmu`) stores the *separate* terms of a
-:class:`~squeal.parametric.ParametricSystem` - the friction (d mu)^p, speed Omega^q and spring
+:class:`~squeal.core.parametric.ParametricSystem` - the friction (d mu)^p, speed Omega^q and spring
 terms - so that every input can change at run time; the damping of the disc and of the
-stationary parts are added as terms at unit ratio (:mod:`squeal.damping_terms`), in groups, so
+stationary parts are added as terms at unit ratio (:mod:`squeal.core.damping_terms`), in groups, so
 that the FMU's damping-ratio parameters act exactly.
 """
 
@@ -13,9 +13,9 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from squeal.damping_terms import DampingTerms
+from squeal.core.damping_terms import DampingTerms
 from squeal.errors import ParameterError
-from squeal.parametric import ParametricSystem
+from squeal.core.parametric import ParametricSystem
 
 __all__ = ["GROUP_DISC", "GROUP_FROZEN", "GROUP_STATIONARY", "freeze"]
 

@@ -40,6 +40,7 @@ from pythonfmu.fmi2slave import (
     Integer,
     Real,
 )
+import json
 
 _CAUSALITY = {"input": Fmi2Causality.input, "parameter": Fmi2Causality.parameter, "output": Fmi2Causality.output,
               "local": Fmi2Causality.local}
@@ -58,7 +59,6 @@ class SquealBrakeSlave(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         here = self.resources or os.path.dirname(os.path.abspath(__file__))
-        import json
 
         with open(os.path.join(here, "interface.json"), encoding="utf-8") as fh:
             spec = json.load(fh)

@@ -29,6 +29,7 @@ from pythonfmu3 import (
     Fmi3Variability,
     Int32,
 )
+import json
 
 _CAUSALITY = {"input": Fmi3Causality.input, "parameter": Fmi3Causality.parameter, "output": Fmi3Causality.output,
               "local": Fmi3Causality.local, "independent": Fmi3Causality.independent}
@@ -43,7 +44,6 @@ class SquealBrakeSlave3(Fmi3Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         here = self.resources or os.path.dirname(os.path.abspath(__file__))
-        import json
 
         with open(os.path.join(here, "interface.json"), encoding="utf-8") as fh:
             spec = json.load(fh)

@@ -12,10 +12,10 @@ to the frozen model (see :func:`fmu.build.build_fmu`). It reads two files next t
   1: disc damping at unit ratio, 2: stationary damping at unit ratio).
 
 At an operating point :class:`BrakeModel` forms ``M, C, K`` as the weighted sums of the terms
-(in the order and the arithmetic of :meth:`squeal.parametric.ParametricSystem.matrices`), adds
+(in the order and the arithmetic of :meth:`squeal.core.parametric.ParametricSystem.matrices`), adds
 the damping terms weighted by ``(ratio - ratio_built)``, solves the companion-matrix
-eigenproblem of :func:`squeal.eigen.solve_standard` and keeps one of each conjugate pair
-(omega > 0), as :func:`squeal.eigen.spectrum` does; so the outputs are the library's.
+eigenproblem of :func:`squeal.core.eigen.solve_standard` and keeps one of each conjugate pair
+(omega > 0), as :func:`squeal.core.eigen.spectrum` does; so the outputs are the library's.
 
 Errors never raise (see the slave scripts: an exception would reach pythonfmu's C++ layer): a
 refused value is logged and not taken, and until that variable gets a valid value every output
@@ -39,9 +39,9 @@ import warnings
 import numpy as np
 import scipy.linalg
 
-#: Unstable: sigma > UNSTABLE_TOL |lambda| (squeal.eigen.Spectrum.unstable_mask).
+#: Unstable: sigma > UNSTABLE_TOL |lambda| (squeal.core.eigen.Spectrum.unstable_mask).
 UNSTABLE_TOL = 1e-9
-#: Kept: omega > KEEP_TOL |lambda| (squeal.eigen.spectrum).
+#: Kept: omega > KEEP_TOL |lambda| (squeal.core.eigen.spectrum).
 KEEP_TOL = 1e-12
 MODE_FIELDS = ("sigma", "frequency", "noise_index")
 INTEGER_OUTPUTS = ("n_unstable", "n_modes", "status", "refused_input")
@@ -109,7 +109,7 @@ def solve(M, C, K):
     """(eigenvalues with omega > 0 ascending in omega, the largest |lambda| of all 2n).
 
     The same companion matrix and the same LAPACK call (dgeev without eigenvectors) as
-    ``squeal.eigen.spectrum(system, vectors=False)``, so the outputs equal the library's
+    ``squeal.core.eigen.spectrum(system, vectors=False)``, so the outputs equal the library's
     eigenvalues-only solve bit for bit (the outputs need no eigenvectors).
     """
     n = M.shape[0]

@@ -23,8 +23,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _cmd_disc(args) -> int:
-    from .config import disc_from_config, load_config, plate_from_config
-    from .coupling import disc_kinds
+    from .model.config import disc_from_config, load_config, plate_from_config
+    from .core.coupling import disc_kinds
     from .errors import ParameterError
 
     cfg = load_config(args.config)
@@ -57,7 +57,7 @@ def _cmd_disc(args) -> int:
     if args.fit:
         from .measurements import read_measurements
         from .progress import Progress
-        from .tuning import fit_disc
+        from .studies.tuning import fit_disc
 
         meas = read_measurements(args.fit)
         bar = Progress(1, "fitting")
@@ -112,7 +112,7 @@ def _say(quiet):
 
 
 def _load(args):
-    from .config import load_config
+    from .model.config import load_config
 
     return load_config(getattr(args, "config", None))
 
@@ -120,7 +120,9 @@ def _load(args):
 def _cmd_analyze(args) -> int:
     from pathlib import Path
 
-    from .analysis import build_model, compare_table4, solve_point, table4_bands
+    from .model.build import build_model, solve_point
+    from .paper import table4_bands
+    from .studies.analyze import compare_table4
     from .io import OutputSet, check_output, write_json
     from .plots import plot_noise_index
 
@@ -178,7 +180,7 @@ def _cmd_analyze(args) -> int:
 def _cmd_discs(args) -> int:
     from pathlib import Path
 
-    from .disc_comparison import DEFAULT_VARIANTS, compare_discs, plot_comparison, variants_named
+    from .studies.discs import DEFAULT_VARIANTS, compare_discs, plot_comparison, variants_named
     from .io import OutputSet, check_output, write_json
 
     variants = variants_named(args.variants) if args.variants else DEFAULT_VARIANTS
@@ -216,12 +218,13 @@ def _parse_values(text: str) -> np.ndarray:
 def _cmd_sweep(args) -> int:
     from pathlib import Path
 
-    from .analysis import build_model, declared_springs
+    from .model.build import build_model
+    from .model.config import declared_springs
     from .errors import ParameterError, nearest
     from .io import OutputSet, check_output
     from .plots import plot_sweep
     from .progress import Progress
-    from .sweep import sweep
+    from .studies.sweep import sweep
 
     cfg = _load(args)
     values = _parse_values(args.values)
@@ -268,9 +271,10 @@ def _cmd_sweep(args) -> int:
 def _cmd_tune(args) -> int:
     from pathlib import Path
 
-    from .analysis import build_model, table4_bands
-    from .brake_tuning import MAX_SAMPLES, TABLE3_SPRINGS, BandTarget, tune_springs
-    from .eigen import spectrum
+    from .model.build import build_model
+    from .paper import table4_bands
+    from .studies.brake_tuning import MAX_SAMPLES, TABLE3_SPRINGS, BandTarget, tune_springs
+    from .core.eigen import spectrum
     from .errors import ParameterError
     from .io import OutputSet, atomic_write, check_output, write_json
     from .progress import Progress
@@ -351,7 +355,7 @@ def _cmd_verify(args) -> int:
     from transient import plot_verification, verify
     from transient.verify import check_arguments
 
-    from .analysis import build_model
+    from .model.build import build_model
     from .io import OutputSet, check_output, write_json
 
     cfg = _load(args)
@@ -405,9 +409,9 @@ def _cmd_fmu_build(args) -> int:
 
 
 def _cmd_diagnose(args) -> int:
-    from .gap import GapModel, diagnose
+    from .studies.gap import GapModel, diagnose
     from .errors import ParameterError
-    from .gap.report import text_report
+    from .studies.gap.report import text_report
     from .io import OutputSet, check_output, write_json
     from .measurements import read_measurements
     from .progress import Progress
@@ -432,7 +436,7 @@ def _cmd_diagnose(args) -> int:
         if args.json:
             written.append(str(write_json(args.json, result.to_json())))
         if args.plots:
-            from .gap.plots import plot_residuals
+            from .studies.gap.plots import plot_residuals
 
             written += [str(p) for p in plot_residuals(result, args.plots)]
     if written:
@@ -445,10 +449,10 @@ def _cmd_propensity(args) -> int:
     import json
     from pathlib import Path
 
-    from .analysis import build_model
+    from .model.build import build_model
     from .io import OutputSet, check_output
     from .progress import Progress
-    from .propensity import (DaskExecutor, LocalExecutor, SerialExecutor, brake_evaluator, design, read_stream,
+    from .studies.propensity import (DaskExecutor, LocalExecutor, SerialExecutor, brake_evaluator, design, read_stream,
                              run_propensity, spec_from_config)
 
     cfg = _load(args)
@@ -520,7 +524,7 @@ def _plate_dict(plate) -> dict:
 
 
 def _modes_list(modes) -> list:
-    from .coupling import disc_kinds
+    from .core.coupling import disc_kinds
 
     kinds = disc_kinds(modes)
     return [{"k": int(k), "l": int(l), "kind": str(t), "frequency_hz": float(f)}

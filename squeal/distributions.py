@@ -2,8 +2,8 @@
 
 The distribution kinds (uniform, normal, lognormal; inverse CDF ``ppf``, exact truncation) and
 the checks of the ``[propensity.inputs]`` and ``[propensity] bands_hz`` tables. They sit below the
-configuration (:mod:`squeal.config` checks these tables with them) and the propensity study
-(:mod:`squeal.propensity.spec` builds its design from them).
+configuration (:mod:`squeal.model.config` checks these tables with them) and the propensity study
+(:mod:`squeal.studies.propensity.spec` builds its design from them).
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import ConfigError, ParameterError, nearest
+from scipy import stats
 
 __all__ = ["Distribution", "DISTRIBUTIONS", "SAMPLINGS", "FIXED_INPUTS", "ALLOWED_LOW", "check_support",
            "check_inputs", "check_bands"]
@@ -44,7 +45,7 @@ _STIFFNESS_LOW = (0.0, False, "a stiffness term")
 def check_support(d: "Distribution") -> None:
     """Refuse a distribution whose support [low, high] leaves its input's allowed range (:data:`ALLOWED_LOW`).
 
-    The ranges are those of a brake's inputs (:class:`~squeal.propensity.SystemEvaluator`; the
+    The ranges are those of a brake's inputs (:class:`~squeal.studies.propensity.SystemEvaluator`; the
     ``[propensity.inputs]`` of a configuration); a spec for another evaluator is not checked.
     Raises :class:`~squeal.errors.ParameterError` ``"input 'mu': ..."`` (a sample outside the
     range would fail at run time and drop out of the probabilities).
@@ -116,8 +117,6 @@ class Distribution:
                                      f"{self.kind} distribution")
 
     def _cdf(self, x):
-        from scipy import stats
-
         if self.kind == "normal":
             return stats.norm.cdf(x, self.a, self.b)
         with np.errstate(divide="ignore"):
@@ -125,8 +124,6 @@ class Distribution:
 
     def ppf(self, u) -> np.ndarray:
         """Values at the unit-uniform numbers *u* (inverse CDF, truncated to [low, high])."""
-        from scipy import stats
-
         u = np.asarray(u, dtype=float)
         if self.kind == "uniform":
             return self.a + u * (self.b - self.a)

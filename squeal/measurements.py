@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import MeasurementError, nearest
+from .textfile import read_text
 
 __all__ = ["KINDS", "COLUMNS", "MeasurementSet", "read_measurements"]
 
@@ -85,8 +86,6 @@ class MeasurementSet:
 
 def read_measurements(path: str | Path) -> MeasurementSet:
     """Read a measurement CSV (see ``docs`` of the format); refuse anything malformed."""
-    from .textfile import read_text
-
     p = Path(path)
     text = read_text(p, error=MeasurementError, what="measurements")  # UTF-8; a BOM (spreadsheets write one) is dropped
     lines = [(i + 1, s) for i, s in enumerate(text.splitlines()) if s.strip() and not s.lstrip().startswith("#")]

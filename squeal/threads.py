@@ -16,7 +16,7 @@ The setting, first found wins:
    BLAS (the user has chosen);
 4. :data:`DEFAULT_THREADS`.
 
-Worker processes of the pools (:func:`worker_env`, used by :mod:`squeal.sweep` and the local
+Worker processes of the pools (:func:`worker_env`, used by :mod:`squeal.studies.sweep` and the local
 propensity executor) get one thread each whatever the setting: the pool already uses the cores.
 The numerical results do not depend on the thread count beyond rounding
 (``tests/test_threads.py``).
@@ -29,6 +29,8 @@ import os
 from dataclasses import dataclass
 
 from .errors import ParameterError
+import numpy
+import scipy.linalg
 
 __all__ = ["ENV", "BLAS_ENV", "DEFAULT_THREADS", "ThreadSetting", "parse_threads", "resolve", "configure", "current",
            "worker_env", "blas_info", "limit"]
@@ -103,8 +105,6 @@ def configure(cli_value=None) -> ThreadSetting:
     if setting.threads is not None:
         for k in BLAS_ENV:
             os.environ[k] = str(setting.threads)
-        import numpy  # noqa: F401 - load the BLAS libraries before limiting them
-        import scipy.linalg  # noqa: F401
         from threadpoolctl import threadpool_limits
 
         threadpool_limits(limits=setting.threads)  # a call, not a context: stays for the process
@@ -142,8 +142,6 @@ def limit(threads: int):
 
 def blas_info() -> list[dict]:
     """The thread pools loaded in this process (threadpoolctl): library, version, kernel, threads."""
-    import numpy  # noqa: F401
-    import scipy.linalg  # noqa: F401
     from threadpoolctl import threadpool_info
 
     # BLAS and OpenMP pools only: other libraries register pools too (scipy.io's fast_matrix_market

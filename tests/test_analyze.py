@@ -91,9 +91,9 @@ def test_energy_shares_of_the_reduced_brake_count_element_terms_once():
     split by component on the expanded mesh; counting them twice or not at all breaks it."""
     import numpy as np
 
-    from squeal.analysis import build_model
-    from squeal.config import validate
-    from squeal.eigen import spectrum
+    from squeal.model.build import build_model
+    from squeal.model.config import validate
+    from squeal.core.eigen import spectrum
 
     cfg = validate({"stationary": {"mesh": "coarse"}, "analysis": {"stationary_damping_ratio": 0.0},
                     "contact": {"static": False}}, "test")
@@ -117,8 +117,8 @@ def test_energy_shares_of_the_reduced_brake_count_element_terms_once():
 def test_residual_vectors_key_reaches_the_reduction():
     """[reduction] residual_vectors: 32 by default on top of the fixed-interface modes, 0 gives
     plain Craig-Bampton; the coupled system grows by exactly that many modal coordinates."""
-    from squeal.analysis import build_model
-    from squeal.config import validate
+    from squeal.model.build import build_model
+    from squeal.model.config import validate
 
     def model(**red):
         cfg = validate({"stationary": {"mesh": "coarse"}, "contact": {"static": False}, "reduction": red}, "test")

@@ -18,10 +18,10 @@ import scipy.optimize
 import scipy.special as sp
 
 from squeal import AnnularPlate
-from squeal.coupling import couple
+from squeal.core.coupling import couple
 from squeal.disc.axisymmetric import HubSupport, TopHatDisc, solid_3d_comparison
 from squeal.disc.fit import TABLE1_FE_HZ, fit_top_hat, out_of_plane_frequencies
-from squeal.eigen import solve_pencil, solve_standard, spectrum
+from squeal.core.eigen import solve_pencil, solve_standard, spectrum
 from squeal.errors import ParameterError
 
 from toy import toy_stationary

@@ -22,11 +22,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import squeal.analysis
+import squeal.model.build
 from squeal.cli import main
 from squeal.errors import OutputError, ParameterError
-from squeal.gap import pairing
-from squeal.gap.model import Observations, Predictions
+from squeal.studies.gap import pairing
+from squeal.studies.gap.model import Observations, Predictions
 from squeal.io import OutputSet, atomic_write, check_output, write_json
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -38,7 +38,7 @@ def _no_build(monkeypatch):
     def refuse(*a, **k):
         raise AssertionError("a model was built before the bad input was refused")
 
-    monkeypatch.setattr(squeal.analysis, "build_model", refuse)
+    monkeypatch.setattr(squeal.model.build, "build_model", refuse)
 
 
 def _refused(capsys, argv, *words):
@@ -187,7 +187,7 @@ def test_diagnose_fold_count_is_checked(tmp_path, capsys, folds):
 
 
 def test_diagnose_library_refuses_fewer_than_two_folds():
-    from squeal.gap import diagnose
+    from squeal.studies.gap import diagnose
 
     with pytest.raises(ParameterError, match="folds must be an integer >= 2"):
         diagnose(None, object(), folds=1)
@@ -207,8 +207,8 @@ def test_sweep_param_typo_is_refused_with_the_nearest_name(capsys):
 
 
 def test_sweep_param_names_of_an_imported_model_are_its_springs(tmp_path, capsys):
-    from squeal.analysis import declared_springs
-    from squeal.config import validate
+    from squeal.model.config import declared_springs
+    from squeal.model.config import validate
 
     assert "guide_pin_z" in declared_springs(validate({}))
     cfg = validate({})
@@ -247,8 +247,8 @@ def test_a_distribution_leaving_the_allowed_range_is_refused(tmp_path, capsys, t
 
 
 def test_supports_inside_the_range_are_accepted():
-    from squeal.propensity import Distribution
-    from squeal.propensity.spec import check_support
+    from squeal.studies.propensity import Distribution
+    from squeal.studies.propensity.spec import check_support
 
     for d in (Distribution("mu", "uniform", 0.0, 0.8), Distribution("omega", "normal", 0.0, 10.0),
               Distribution("brake_fluid", "lognormal", 1e8, 0.3), Distribution("guide_pin_z", "normal", 1e7, 1e6, low=1e5)):
@@ -256,8 +256,8 @@ def test_supports_inside_the_range_are_accepted():
 
 
 def test_a_brake_evaluator_refuses_a_support_outside_the_range():
-    from squeal.minimal import two_dof
-    from squeal.propensity import Distribution, PropensitySpec, SerialExecutor, SystemEvaluator, run_propensity
+    from squeal.core.minimal import two_dof
+    from squeal.studies.propensity import Distribution, PropensitySpec, SerialExecutor, SystemEvaluator, run_propensity
 
     spec = PropensitySpec((Distribution("mu", "uniform", -0.2, 0.8),), bands_hz=((100.0, 300.0),))
     with pytest.raises(ParameterError, match="input 'mu': a friction coefficient must be >= 0"):
@@ -268,8 +268,8 @@ class _FailsAbove:
     """The 2-DOF evaluator, failing for mu > 0.4 (a stand-in for a solver that breaks down)."""
 
     def __init__(self):
-        from squeal.minimal import two_dof
-        from squeal.propensity import SystemEvaluator
+        from squeal.core.minimal import two_dof
+        from squeal.studies.propensity import SystemEvaluator
 
         self.inner = SystemEvaluator(two_dof())
         self.mu, self.omega = 0.3, 0.0
@@ -284,10 +284,10 @@ class _FailsAbove:
 
 
 def test_failed_samples_withhold_the_probabilities(tmp_path, capsys, monkeypatch):
-    import squeal.propensity
+    import squeal.studies.propensity
 
-    monkeypatch.setattr(squeal.analysis, "build_model", lambda *a, **k: None)
-    monkeypatch.setattr(squeal.propensity, "brake_evaluator", lambda model, cfg: _FailsAbove())
+    monkeypatch.setattr(squeal.model.build, "build_model", lambda *a, **k: None)
+    monkeypatch.setattr(squeal.studies.propensity, "brake_evaluator", lambda model, cfg: _FailsAbove())
     cfg = tmp_path / "p.toml"
     cfg.write_text('[propensity]\nsampling = "random"\nbands_hz = [[100, 300]]\n'
                    '[propensity.inputs.mu]\ndistribution = "uniform"\nlow = 0.1\nhigh = 0.5\n')
@@ -330,8 +330,8 @@ def _alive(pid: int) -> bool:
 def test_pool_workers_die_with_a_killed_parent(tmp_path):
     (tmp_path / "slow_eval.py").write_text(textwrap.dedent("""
         import time
-        from squeal.minimal import two_dof
-        from squeal.propensity import SystemEvaluator
+        from squeal.core.minimal import two_dof
+        from squeal.studies.propensity import SystemEvaluator
 
         class Slow(SystemEvaluator):
             def __call__(self, values):
@@ -340,8 +340,8 @@ def test_pool_workers_die_with_a_killed_parent(tmp_path):
     """))
     script = textwrap.dedent(f"""
         from slow_eval import Slow
-        from squeal.minimal import two_dof
-        from squeal.propensity import Distribution, LocalExecutor, PropensitySpec, run_propensity
+        from squeal.core.minimal import two_dof
+        from squeal.studies.propensity import Distribution, LocalExecutor, PropensitySpec, run_propensity
         spec = PropensitySpec((Distribution("mu", "uniform", 0.1, 0.5),), sampling="random", bands_hz=((100.0, 300.0),))
         run_propensity(Slow(two_dof()), spec, 4000, seed=1, executor=LocalExecutor(2), out={str(tmp_path / "o.jsonl")!r},
                        chunk_size=4, model_fingerprint="two_dof")

@@ -20,7 +20,7 @@ import scipy.sparse as sps
 
 from squeal.checks import ENTRY_RATIO_LIMIT, STIFFNESS_RATIO_LIMIT
 from squeal.cli import main
-from squeal.config import load_config
+from squeal.model.config import load_config
 from squeal.errors import ConfigError, ParameterError
 from squeal.measurements import read_measurements
 from squeal.stationary import Contacts, Damping, Nodes, StationaryModel
@@ -237,7 +237,7 @@ def test_disc_and_spring_magnitudes_bounded_at_load(tmp_path, capsys, text, need
 def test_bounds_keep_the_edge_values_in_use_and_reject_past_the_rounding_limit():
     """The elastic-edge bound is 1/sqrt(eps) x D/b (rotational): a value 1e3 below it gives the
     clamped plate's frequencies to the edge compliance (measured 4e-7 at the bound), past it refused."""
-    from squeal.config import validate
+    from squeal.model.config import validate
 
     D = 1.2e11 * 0.012**3 / (12 * (1 - 0.211**2))
     limit = STIFFNESS_RATIO_LIMIT * D / 0.133

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from squeal.brake_tuning import BandTarget, band_report, tune_springs
+from squeal.studies.brake_tuning import BandTarget, band_report, tune_springs
 
 
 def test_tuning_finds_the_stiffnesses_that_place_modes_in_bands():

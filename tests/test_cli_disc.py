@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from squeal.cli import main
-from squeal.config import default_config, load_config, plate_from_config
+from squeal.model.config import default_config, load_config, plate_from_config
 from squeal.errors import ConfigError, MeasurementError
 from squeal.measurements import read_measurements
 

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from squeal.coupling import couple
-from squeal.eigen import (backward_errors, condition_numbers, solve_pencil, solve_pencil_scaled, solve_standard,
+from squeal.core.coupling import couple
+from squeal.core.eigen import (backward_errors, condition_numbers, solve_pencil, solve_pencil_scaled, solve_standard,
                           spectrum)
-from squeal.minimal import two_dof, two_dof_threshold
+from squeal.core.minimal import two_dof, two_dof_threshold
 
 from toy import toy_disc, toy_stationary
 
@@ -38,7 +38,7 @@ def test_no_instability_without_friction(toy, omega):
 def _constrained_reference(st, disc, loss=1.0):
     """Omega = 0, mu = 0, undamped disc: the eigenvalues (omega > 0) of the stationary model and the
     disc joined by w_p = S y, solved on the null space of the constraint (built here, independently
-    of squeal.coupling), with the stationary stiffness times *loss* (1 + i eta: structural damping)."""
+    of squeal.core.coupling), with the stationary stiffness times *loss* (1 + i eta: structural damping)."""
     r, th = st.contact_coordinates()
     iu, iv, iw = st.contact_dofs()
     plate = disc.plate
@@ -175,7 +175,7 @@ def test_bad_operating_points(toy):
 
 
 def test_tracking_keeps_identity_through_coalescence():
-    from squeal.sweep import sweep
+    from squeal.studies.sweep import sweep
 
     mu_c = two_dof_threshold()
     sys = two_dof(c=0.0)
@@ -193,7 +193,7 @@ def test_tracking_keeps_identity_through_coalescence():
 
 
 def test_parallel_sweep_equals_serial():
-    from squeal.sweep import sweep
+    from squeal.studies.sweep import sweep
 
     sys = two_dof(c=5.0)
     mus = np.linspace(0.0, 1.0, 24)
@@ -203,7 +203,7 @@ def test_parallel_sweep_equals_serial():
 
 
 def test_energy_shares_partition_and_virial(toy):
-    from squeal.participation import EnergyPartition
+    from squeal.core.participation import EnergyPartition
 
     st, disc = toy
     brake = couple(st, disc, damping=np.zeros((st.n, st.n)))

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from squeal.config import default_config, disc_from_config, plate_from_config, validate
-from squeal.coupling import couple
-from squeal.eigen import spectrum
+from squeal.model.config import default_config, disc_from_config, plate_from_config, validate
+from squeal.core.coupling import couple
+from squeal.core.eigen import spectrum
 from squeal.errors import ConfigError
 
 from toy import toy_stationary
@@ -69,7 +69,7 @@ def test_compare_discs_pairs_moves_and_flags_in_plane(tmp_path):
     again (adding orthogonal in-plane disc modes perturbs, it does not remove), and the modes
     that appear carry in-plane energy."""
     from squeal.cli import main
-    from squeal.disc_comparison import compare_discs
+    from squeal.studies.discs import compare_discs
 
     c = validate({"stationary": {"mesh": "coarse"}, "analysis": {"disc_speeds": [6.2]},
                   "disc": {"max_nodal_diameters": 4}}, "test")

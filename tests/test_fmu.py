@@ -30,18 +30,18 @@ from toy import toy_stationary
 
 from fmu import build_fmu
 from squeal import AnnularPlate, InnerEdge
-from squeal.coupling import couple
-from squeal.eigen import spectrum
+from squeal.core.coupling import couple
+from squeal.core.eigen import spectrum
 from squeal.errors import ParameterError
-from squeal.damping_terms import (
+from squeal.core.damping_terms import (
     DampingTerms,
     brake_damping,
     expected_outputs,
     rank_modes,
     spring_metadata,
 )
-from squeal.minimal import two_dof
-from squeal.parametric import ParametricSystem, Term
+from squeal.core.minimal import two_dof
+from squeal.core.parametric import ParametricSystem, Term
 from squeal.stationary import Damping
 from squeal.stationary.damping import damping_matrix
 
@@ -299,8 +299,8 @@ def test_damping_parameters_are_exact(built):
 
 def test_projected_system_with_damping_terms_is_exact():
     """Projecting the unit-ratio damping with the basis gives the projection of the brake built at the new ratio."""
-    from squeal.damping_terms import with_damping
-    from squeal.subspace import project_modes
+    from squeal.core.damping_terms import with_damping
+    from squeal.core.subspace import project_modes
 
     b0, b1 = toy_brake(0.002, 0.001), toy_brake(0.01, 0.02)
     p0, p1 = project_modes(b0.system, n_modes=30), project_modes(b1.system, n_modes=30)
@@ -515,7 +515,7 @@ def test_every_input_declares_min_and_max(built, built3):
             assert v.min is not None and v.max is not None, (path.name, v.name)
             assert float(v.min) <= float(v.start) <= float(v.max), (path.name, v.name)
         v = {x.name: x for x in md.modelVariables}
-        assert (float(v["mu"].min), float(v["mu"].max)) == (0.0, 10.0)  # squeal.config [analysis] friction_coefficient
+        assert (float(v["mu"].min), float(v["mu"].max)) == (0.0, 10.0)  # squeal.model.config [analysis] friction_coefficient
         assert (float(v["omega"].min), float(v["omega"].max)) == (-1e4, 1e4)  # and disc_speeds
     # stiffness limits from the conditioning: well above the start values (a couple of decades is not refused)
     v = {x.name: x for x in read_model_description(str(built["toy"])).modelVariables}
@@ -919,12 +919,12 @@ def test_fmi3_bad_input_makes_the_step_return_fmi3_error(built3):
 
 def test_build_from_config_freezes_the_projected_model_with_its_damping(tmp_path):
     """What `squeal fmu build` does, on an AnalysisModel of the toy brake (the disc of the config matches it)."""
-    from squeal.analysis import AnalysisModel
-    from squeal.config import default_config
+    from squeal.model.build import AnalysisModel
+    from squeal.model.config import default_config
     from fmu.export import build_from_config
-    from squeal.damping_terms import with_damping
-    from squeal.participation import EnergyPartition
-    from squeal.subspace import project_modes
+    from squeal.core.damping_terms import with_damping
+    from squeal.core.participation import EnergyPartition
+    from squeal.core.subspace import project_modes
 
     cfg = default_config()
     cfg["disc"]["max_nodal_diameters"] = 4

@@ -1,4 +1,4 @@
-"""Sim-to-real gap diagnosis (squeal.gap, ``squeal diagnose``).
+"""Sim-to-real gap diagnosis (squeal.studies.gap, ``squeal diagnose``).
 
 The independent identification check is the virtual rig's blind bench (``squeal bench gap``);
 these tests check the machinery: the assignment against brute force, the bookkeeping of
@@ -17,11 +17,11 @@ import numpy as np
 import pytest
 
 from squeal.cli import main
-from squeal.config import default_config, plate_from_config, validate
+from squeal.model.config import default_config, plate_from_config, validate
 from squeal.disc import InnerEdge
-from squeal.gap import GapModel, diagnose, pair
-from squeal.gap.model import Observations, Predictions
-from squeal.gap.pairing import UNCERTAINTY_FLOOR
+from squeal.studies.gap import GapModel, diagnose, pair
+from squeal.studies.gap.model import Observations, Predictions
+from squeal.studies.gap.pairing import UNCERTAINTY_FLOOR
 from squeal.measurements import read_measurements
 
 
@@ -124,7 +124,7 @@ def test_squeal_rows_pair_with_unstable_modes_unless_a_rate_is_measured():
 
 
 def test_tracking_keeps_growth_rates_through_a_crossing():
-    from squeal.gap.effects import _track
+    from squeal.studies.gap.effects import _track
 
     x = np.linspace(0.0, 1.0, 6)
     fa, fb = 1000.0 + 100.0 * x, 1050.0 + 0 * x  # mode a rises through mode b at x = 0.5 (between grid values)
@@ -206,7 +206,7 @@ def test_noise_only_data_say_none(tmp_path, paper_model):
 def test_pad_stiffness_on_the_coarse_brake(tmp_path, coarse_model):
     """Assembly modal data from the projected coarse brake at a known pad modulus (the effect model itself)."""
     base = coarse_model
-    from squeal.gap.model import Condition
+    from squeal.studies.gap.model import Condition
 
     factor = 0.7
     pad = base.brake().brake.system.spring_values["pad_modulus"]
@@ -228,7 +228,7 @@ def test_pad_stiffness_on_the_coarse_brake(tmp_path, coarse_model):
 
 def test_friction_slope_term_carries_the_clamping_force(coarse_model):
     """The unit-slope term's diagonal holds the static normal forces: per pad they add up to p A."""
-    from squeal.friction_law import normal_forces, velocity_slope_term
+    from squeal.core.friction_law import normal_forces, velocity_slope_term
     from squeal.stationary.brake import BrakeGeometry
 
     model = coarse_model.brake()
@@ -254,7 +254,7 @@ _SQUEAL_MU = (0.7,)  # one test condition: Omega = 6.2 rad/s, the paper's mu
 
 def _squeal_csv(path, model, rng, noise=0.001):
     """Squeal rows: the unstable modes (sigma > 5 1/s, 0.5-10 kHz) of *model*'s full (unprojected) system."""
-    from squeal.eigen import spectrum
+    from squeal.core.eigen import spectrum
 
     lines = ["# synthetic squeal tests", "kind,frequency_hz,omega_rad_s,friction_coefficient,uncertainty_hz,label"]
     for mu in _SQUEAL_MU:
@@ -274,17 +274,17 @@ def test_squeal_rows_from_an_elastic_hub_are_diagnosed_as_hub_flexibility(tmp_pa
     configuration (its own stationary model, static contact and reduction; the disc through
     ``disc_from_config``; k_w = 1e13 N/m^2 instead of the effect's rigid translation), solved
     without the projection. It shares with the effect the plate's Bessel modes and
-    :func:`squeal.coupling.couple`, not the effect's variant construction, projection, table,
+    :func:`squeal.core.coupling.couple`, not the effect's variant construction, projection, table,
     interpolation or mode tracking.
     """
-    from squeal.analysis import build_model
-    from squeal.gap.model import Condition
+    from squeal.model.build import build_model
+    from squeal.studies.gap.model import Condition
 
     k_phi = 1.0e5  # N/rad: the plate's (0,0)/(0,1) modes about 20 % below clamped; brake squeal 1-3 % lower
     truth = build_model(validate({"stationary": {"mesh": "coarse"}, "disc": {
         "inner_edge": "elastic", "translational_stiffness": 1e13, "rotational_stiffness": k_phi}}))
     # the effect's re-coupled variant against the separate build, at the projection's enrichment point
-    from squeal.eigen import spectrum
+    from squeal.core.eigen import spectrum
 
     point = truth.brake.system.point(0.7, 6.2)
     full = spectrum(truth.brake.system.at(point), point=point, vectors=False)
@@ -375,8 +375,8 @@ def test_southwell_coefficients_against_the_rigs_spinning_ritz_plate():
     full eigen solve at a small spin): lambda = d(omega^2)/d(Omega^2) for l = 0..9."""
     import numpy as np
 
-    from squeal.config import default_config, plate_from_config
-    from squeal.gap.model import southwell_coefficients, spin_prestress
+    from squeal.model.config import default_config, plate_from_config
+    from squeal.studies.gap.model import southwell_coefficients, spin_prestress
     from squeal.bench.rig.ritz import RitzPlate
     from squeal.bench.rig.rotating import stiffening
 

@@ -31,9 +31,9 @@ import scipy.optimize
 import scipy.special as sp
 
 from squeal import AnnularPlate, InnerEdge, ParameterError
-from squeal.coupling import couple, disc_pairing
+from squeal.core.coupling import couple, disc_pairing
 from squeal.disc import InPlaneDisc, InPlaneEdge, MindlinPlate
-from squeal.eigen import solve_pencil, spectrum
+from squeal.core.eigen import solve_pencil, spectrum
 
 from toy import toy_stationary
 

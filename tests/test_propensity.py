@@ -1,4 +1,4 @@
-"""Squeal propensity (squeal/propensity): probabilities, Sobol' indices, resume, retries, executors, config."""
+"""Squeal propensity (squeal/studies/propensity): probabilities, Sobol' indices, resume, retries, executors, config."""
 
 import json
 import math
@@ -15,13 +15,13 @@ import pytest
 from scipy import stats
 
 from squeal.cli import main
-from squeal.config import load_config
+from squeal.model.config import load_config
 from squeal.errors import ConfigError, SquealError
-from squeal.minimal import two_dof
-from squeal.propensity import (DaskExecutor, Distribution, LocalExecutor, PropensitySpec, SerialExecutor,
+from squeal.core.minimal import two_dof
+from squeal.studies.propensity import (DaskExecutor, Distribution, LocalExecutor, PropensitySpec, SerialExecutor,
                                SystemEvaluator, read_stream, run_propensity)
 
-# the 2-DOF mode-coupling model of docs/formulation.md, section 'The 2-DOF model' (squeal.minimal.two_dof defaults)
+# the 2-DOF mode-coupling model of docs/formulation.md, section 'The 2-DOF model' (squeal.core.minimal.two_dof defaults)
 M, K11, K22, K12, K3 = 1.0, 1.0e6, 1.3e6, 2.0e5, 1.0e6
 MU_C = ((K11 - K22) ** 2 + 4 * K12**2) / (4 * K12 * K3)  # closed-form flutter threshold, written out here
 F_FLUTTER_HZ = math.sqrt((K11 + K22) / 2 / M) / (2 * math.pi)  # ~171 Hz: the coalescence frequency
@@ -167,8 +167,8 @@ def test_resume_after_sigkill_of_a_subprocess(tmp_path):
     out = tmp_path / "killed.jsonl"
     script = textwrap.dedent(f"""
         import time
-        from squeal.minimal import two_dof
-        from squeal.propensity import Distribution, PropensitySpec, SerialExecutor, SystemEvaluator, run_propensity
+        from squeal.core.minimal import two_dof
+        from squeal.studies.propensity import Distribution, PropensitySpec, SerialExecutor, SystemEvaluator, run_propensity
         ev = SystemEvaluator(two_dof())
         def slow(values):
             time.sleep(0.01)
@@ -282,7 +282,7 @@ def test_config_errors_name_the_key(tmp_path, capsys, table, key):
     assert __import__("re").search(key, err), err
     assert time.perf_counter() - t0 < 5  # refused before any model is built
     with pytest.raises(ConfigError):
-        from squeal.propensity import spec_from_config
+        from squeal.studies.propensity import spec_from_config
 
         spec_from_config(load_config(path))
 
@@ -290,9 +290,9 @@ def test_config_errors_name_the_key(tmp_path, capsys, table, key):
 def test_damping_ratio_input_equals_a_brake_assembled_at_that_ratio():
     import dataclasses
 
-    from squeal.coupling import couple
-    from squeal.eigen import spectrum
-    from squeal.damping_terms import brake_damping
+    from squeal.core.coupling import couple
+    from squeal.core.eigen import spectrum
+    from squeal.core.damping_terms import brake_damping
     from squeal.stationary import Damping
     from squeal.stationary.damping import damping_matrix
     from toy import toy_disc, toy_stationary

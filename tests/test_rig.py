@@ -182,7 +182,7 @@ def test_friction_truth_time_domain_against_eigenvalues():
 def test_rig_does_not_import_the_diagnosis():
     code = ("import sys, numpy as np; from squeal.bench.rig import generate_case; "
             "generate_case('none', np.random.default_rng(0), kind='disc'); generate_case('disc_asymmetry', np.random.default_rng(0)); "
-            "bad = [m for m in sys.modules if m.startswith('squeal.gap')]; assert not bad, bad")
+            "bad = [m for m in sys.modules if m.startswith('squeal.studies.gap')]; assert not bad, bad")
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT, timeout=120)
     for p in (ROOT / "squeal" / "bench" / "rig").glob("*.py"):
         text = p.read_text()
@@ -191,7 +191,7 @@ def test_rig_does_not_import_the_diagnosis():
 
 
 def _stand_in():
-    """A minimal stand-in of squeal.gap's API for the bench's accounting (test only): says 'none' for
+    """A minimal stand-in of squeal.studies.gap's API for the bench's accounting (test only): says 'none' for
     disc tests and 'disc_asymmetry' when two rows share a label, with fixed gaps."""
 
     class Effect:

@@ -25,7 +25,7 @@ import scipy.sparse as sps
 
 from squeal import threads
 from squeal.cli import main
-from squeal.eigen import companion_attainable_accuracy
+from squeal.core.eigen import companion_attainable_accuracy
 from squeal.errors import ParameterError
 
 #: The issue's target: the same eigenvalues to 1e-9 relative with 1 or 2 BLAS threads. It is
@@ -38,9 +38,9 @@ _SCRIPT = textwrap.dedent("""
     from squeal import threads
     setting = threads.configure()                     # SQUEAL_THREADS from the environment
     from threadpoolctl import threadpool_info
-    from squeal.analysis import build_model, solve_point
-    from squeal.config import load_config
-    from squeal.eigen import spectrum
+    from squeal.model.build import build_model, solve_point
+    from squeal.model.config import load_config
+    from squeal.core.eigen import spectrum
     cfg = load_config(None)
     cfg["stationary"]["mesh"] = "coarse"
     a = cfg["analysis"]
@@ -108,8 +108,8 @@ def test_eigenvalues_do_not_depend_on_the_blas_thread_count():
 def coarse_contact_model():
     import dataclasses
 
-    from squeal.analysis import _stationary_from_config, build_model
-    from squeal.config import load_config
+    from squeal.model.build import _stationary_from_config, build_model
+    from squeal.model.config import load_config
     from squeal.stationary.contact import static_contact
 
     cfg = load_config(None)
@@ -233,7 +233,7 @@ def test_cli_applies_the_thread_count(argv, env, want, tmp_path):
 
 
 def test_worker_env_gives_one_thread_and_restores(monkeypatch):
-    from squeal.sweep import one_blas_thread_env
+    from squeal.studies.sweep import one_blas_thread_env
 
     monkeypatch.setenv("OPENBLAS_NUM_THREADS", "7")
     monkeypatch.delenv("MKL_NUM_THREADS", raising=False)

@@ -9,10 +9,10 @@ import math
 import numpy as np
 import pytest
 
-from squeal.coupling import couple
-from squeal.eigen import spectrum
+from squeal.core.coupling import couple
+from squeal.core.eigen import spectrum
 from squeal.errors import SquealError
-from squeal.minimal import two_dof, two_dof_threshold
+from squeal.core.minimal import two_dof, two_dof_threshold
 from transient import (ContactModel, DiscFrameModel, IntegrationLimitError, Limits, NoUnstableModeError,
                        TransientError, benchmark_expm, envelope_fit, estimate_mode, limit_cycle, matrix_pencil,
                        mode_state, plot_verification, preload_from_pressure, random_state, simulate,
@@ -347,8 +347,8 @@ def test_disc_frame_fast_rhs_equals_term_by_term_rhs(toy):
 
 @pytest.fixture(scope="module")
 def coarse_brake():
-    from squeal.analysis import build_model
-    from squeal.config import default_config
+    from squeal.model.build import build_model
+    from squeal.model.config import default_config
 
     cfg = default_config()
     cfg["stationary"]["mesh"] = "coarse"

@@ -6,7 +6,7 @@ import numpy as np
 
 from squeal import AnnularPlate, InnerEdge
 from squeal.measurements import read_measurements
-from squeal.tuning import fit_disc
+from squeal.studies.tuning import fit_disc
 
 PAPER = AnnularPlate(0.045, 0.133, 0.012, 1.2e11, 0.211, 7200.0)
 

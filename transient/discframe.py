@@ -33,10 +33,13 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sps
 
-from squeal.coupling import disc_kinds, disc_pairing
+from squeal.core.coupling import disc_kinds, disc_pairing
 
 from .errors import TransientError
 from .integrate import Limits, Response, check_state, choose_method, integrate, sample_times, spectral_radius
+from .errors import IntegrationLimitError
+from .filtering import FilterLog
+from squeal.stationary.damping import damping_matrix
 
 __all__ = ["DiscFrame", "DiscFrameModel"]
 
@@ -74,7 +77,7 @@ class DiscFrame:
         mu, Omega, spring values.
     damping : array (n, n), sparse or None
         Stationary damping matrix C (None: zero).
-    contact_mask, mu_profile : as :func:`squeal.coupling.couple`.
+    contact_mask, mu_profile : as :func:`squeal.core.coupling.couple`.
     """
 
     def __init__(self, stationary, disc, point, *, damping=None, contact_mask=None, mu_profile=None):
@@ -406,9 +409,6 @@ class DiscFrameModel(DiscFrame):
                         0.0, Z if keep_state else None, extra)
 
     def _segments(self, flt, z0, t, method, rtol, limits):
-        from .errors import IntegrationLimitError
-        from .filtering import FilterLog
-
         if flt.n != self.nxi:
             raise TransientError(f"spectral filter for {flt.n} coordinates, the disc-frame model has {self.nxi}")
         seg = flt.segment(float(t[1] - t[0]))
@@ -441,7 +441,7 @@ class DiscFrameModel(DiscFrame):
                    check: bool = True) -> "DiscFrameModel":
         """The disc-frame model of the brake's inputs (stationary model, contacts, friction profile).
 
-        The disc modes and the damping matrix are not kept by :class:`~squeal.coupling.CoupledBrake`:
+        The disc modes and the damping matrix are not kept by :class:`~squeal.core.coupling.CoupledBrake`:
         pass them (``disc``, ``damping``) or they are taken from ``brake.disc`` / ``brake.damping``
         when present, else the damping is formed from ``stationary.damping`` as ``couple`` does.
         With *check*, the model at Omega = 0 (where the two frames coincide) must equal
@@ -453,8 +453,6 @@ class DiscFrameModel(DiscFrame):
         if damping is None:
             damping = getattr(brake, "damping", None)
         if damping is None:
-            from squeal.stationary.damping import damping_matrix
-
             damping = damping_matrix(brake.stationary)
         model = cls(brake.stationary, disc, point, damping=damping, contact_mask=brake.contact_mask,
                     mu_profile=brake.mu_profile, mass_solve=mass_solve)

@@ -1,7 +1,7 @@
 """Time integration of the assembled moving-load system, Eq. 24 (docs/formulation.md, ladder rung 5).
 
 The state is ``z = [xi, xi']`` and ``B z' = -A z`` with (A, B) from
-:meth:`squeal.system.SecondOrderSystem.to_first_order`, exactly the pencil the eigen solver
+:meth:`squeal.core.system.SecondOrderSystem.to_first_order`, exactly the pencil the eigen solver
 uses: ``z' = S z`` with ``S = -B^{-1} A`` formed once by an LU solve of B. Its top block row is
 ``[0, I]`` (checked), so a right-hand side costs one ``n x 2n`` product.
 
@@ -21,7 +21,7 @@ import numpy as np
 import scipy.linalg
 
 from squeal.errors import nearest
-from squeal.system import SecondOrderSystem
+from squeal.core.system import SecondOrderSystem
 
 from .errors import IntegrationLimitError, TransientError
 from .filtering import FilterLog
@@ -242,7 +242,7 @@ def simulate(brake, point, z0, t_end: float, *, dt: float | None = None, n_sampl
              disc=None, disc_points=None, method: str = "auto", rtol: float = 1e-10,
              limits: Limits = Limits(), keep_state: bool = False, model: LinearModel | None = None,
              spectral_filter=None) -> Response:
-    """Integrate Eq. 24 of a :class:`~squeal.coupling.CoupledBrake` at *point* from ``z0`` (system coordinates).
+    """Integrate Eq. 24 of a :class:`~squeal.core.coupling.CoupledBrake` at *point* from ``z0`` (system coordinates).
 
     Records the contact-node displacements (``x = T Q xi``) and, with *disc* (the disc modes the
     brake was coupled with) and *disc_points* ((r, theta) rows, ground-fixed), the disc

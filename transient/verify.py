@@ -29,13 +29,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from squeal.eigen import solve_standard, spectrum
+from squeal.core.eigen import solve_standard, spectrum
 
 from .discframe import DiscFrameModel
 from .errors import NoUnstableModeError, TransientError
 from .estimate import EnvelopeFit, ModeEstimate, envelope_fit, estimate_mode
 from .integrate import Limits, Response
 from .linear import LinearModel, mode_state, simulate
+from .filtering import band_filter
+from squeal.io import atomic_write
 
 __all__ = ["ModeCheck", "VerificationResult", "verify", "check_arguments", "plot_verification", "span_for"]
 
@@ -320,8 +322,6 @@ def _plans(spec, chosen, sigma_top, growth, min_cycles, max_cycles, samples_per_
 
 def _band_filter(model: LinearModel, cut_hz: float, notes: list):
     """(SpectralFilter, largest kept sigma) for the modes up to *cut_hz*, with a note."""
-    from .filtering import band_filter
-
     flt = band_filter(model.S, 2 * math.pi * cut_hz)
     removed = flt.removed[flt.removed.imag >= 0]
     notes.append(
@@ -368,8 +368,6 @@ def plot_verification(result: VerificationResult, path) -> None:
     """PNG: per mode, the log-envelope of the simulated records against the predicted exponential
     (left) and their deviation from it (right)."""
     from matplotlib.figure import Figure  # no pyplot: no global back-end state is touched
-
-    from squeal.io import atomic_write
 
     checks = result.checks
     if not checks:

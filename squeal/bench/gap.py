@@ -1,8 +1,8 @@
 """``squeal bench gap``: the sim-to-real gap diagnosis on blind virtual-rig cases (issue 8).
 
 Cases are drawn with a fixed seed from :mod:`squeal.bench.rig` (the truth generators), written as
-measurement CSVs with their base-model TOML, and diagnosed by :func:`squeal.gap.diagnose`
-without the truth. One :class:`squeal.gap.GapModel` is built per base configuration and reused
+measurement CSVs with their base-model TOML, and diagnosed by :func:`squeal.studies.gap.diagnose`
+without the truth. One :class:`squeal.studies.gap.GapModel` is built per base configuration and reused
 across the cases that share it. This module is the only one that imports both the rig and the
 diagnosis.
 
@@ -22,7 +22,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ..studies import gap as _diagnosis
 from .report import peak_rss_mib
+from .rig import generate_case
+from ..model.config import load_config
+from ..measurements import read_measurements
+from .rig import write_case
 
 __all__ = ["BENCH_EFFECTS", "run_gap_bench", "parameter_recovery", "bench_gap"]
 
@@ -116,8 +121,6 @@ def parameter_recovery(effect: str, truth: dict, fitted: dict) -> dict | None:
 
 
 def _draw_cases(rng, effects, per_effect: int, none_cases: int):
-    from .rig import generate_case
-
     plan = [e for e in effects for _ in range(per_effect)] + ["none"] * none_cases
     order = rng.permutation(len(plan))
     cases = []
@@ -149,16 +152,12 @@ def run_gap_bench(report, *, effects=BENCH_EFFECTS, per_effect: int = CASES_PER_
     Parameters
     ----------
     api : module, optional
-        What provides ``diagnose`` and ``GapModel`` (default :mod:`squeal.gap`).
+        What provides ``diagnose`` and ``GapModel`` (default :mod:`squeal.studies.gap`).
     workdir : path, optional
         Where the cases' CSV and TOML go (default: a temporary folder, removed afterwards).
     """
-    from ..config import load_config
-    from ..measurements import read_measurements
-    from .rig import write_case
-
     if api is None:
-        from .. import gap as api
+        api = _diagnosis
     t_start = time.perf_counter()
     rng = np.random.default_rng(seed)
     t0 = time.perf_counter()
@@ -249,5 +248,5 @@ def run_gap_bench(report, *, effects=BENCH_EFFECTS, per_effect: int = CASES_PER_
 
 
 def bench_gap(report):
-    """Issue 8: 38 blind virtual-rig cases (8 effects x 4 + 6 none) through ``squeal.gap.diagnose``."""
+    """Issue 8: 38 blind virtual-rig cases (8 effects x 4 + 6 none) through ``squeal.studies.gap.diagnose``."""
     run_gap_bench(report)

@@ -10,8 +10,29 @@ import scipy.linalg
 import scipy.optimize
 
 from .report import best_of, peak_rss_mib
-from ..eigen import companion_attainable_accuracy
-from ..system import _dense
+from ..core.eigen import companion_attainable_accuracy
+from ..core.system import _dense
+from ..model.build import build_model
+from ..model.config import default_config
+from ..core.eigen import solve_pencil, solve_pencil_scaled, solve_standard, spectrum
+from ..studies.sweep import sweep
+from ..core.coupling import couple
+from ..stationary.brake import reference_brake
+from ..stationary.linsolve import pardiso_available
+from ..stationary.reduction import SPLU_AUTO_LIMIT, craig_bampton
+import scipy.sparse.linalg as spla
+from ..stationary.reduction import _factorize_spd, craig_bampton
+from fmu.bench import bench_fmu as run_fmu
+from transient import benchmark_expm, verify
+from ..core.minimal import two_dof, two_dof_threshold
+from ..core.eigen import spectrum
+from ..studies.propensity import DaskExecutor, LocalExecutor, SerialExecutor, brake_evaluator, run_propensity, spec_from_config
+from ..model.config import plate_from_config
+from ..core.damping_terms import brake_damping, with_damping
+from ..disc import AnnularPlate, InnerEdge
+from ..disc.axisymmetric import KINDS, TopHatDisc
+from ..core.eigen import solve_standard, spectrum
+from ..threads import DEFAULT_THREADS, current
 
 # The eigen benchmark's model is built once per process and shared.
 _MODEL = {}
@@ -19,9 +40,6 @@ _MODEL = {}
 
 def _default_model(report):
     if "model" not in _MODEL:
-        from ..analysis import build_model
-        from ..config import default_config
-
         t0 = time.perf_counter()
         _MODEL["model"] = build_model(default_config(), projected=True)
         report.line(f"  default model built in {time.perf_counter() - t0:.1f} s: {_MODEL['model'].info}")
@@ -55,9 +73,6 @@ def _attainable_accuracy(sys_pencil, sys_real):
 
 def bench_eigen(report):
     """Issue 4: full solve vs naive QZ; projected path accuracy; re-evaluation; 200-point sweep."""
-    from ..eigen import solve_pencil, solve_pencil_scaled, solve_standard, spectrum
-    from ..sweep import sweep
-
     model = _default_model(report)
     system = model.brake.system
     point = model.point(0.7, 6.2)
@@ -65,7 +80,6 @@ def bench_eigen(report):
     n = system.n
     report.line(f"  coupled DOFs n = {n} (first-order pencil {2 * n} x {2 * n}); projected basis {model.projected.basis.shape[1]}")
     # (a) full solve against the naive scipy.linalg.eig(A, B) of the Appendix A pencil, complex form
-    from ..coupling import couple
 
     b = model.brake
     cplx = couple(b.stationary, b.disc, damping=b.damping, contact_mask=b.contact_mask, mu_profile=b.mu_profile, real=False)
@@ -160,12 +174,6 @@ def bench_stationary(report):
     (eigsh, shift-invert with the same back end; the fine one only with PARDISO), target 0.5 %,
     and for the default mesh plain Craig-Bampton beside them.
     """
-    import os
-
-    from ..stationary.brake import reference_brake
-    from ..stationary.linsolve import pardiso_available
-    from ..stationary.reduction import SPLU_AUTO_LIMIT, craig_bampton
-
     for mesh, limit_s in (("default", 30.0), ("fine", 300.0)):
         fine = mesh == "fine"
         if fine and not pardiso_available():
@@ -202,10 +210,6 @@ def bench_stationary(report):
 
 def _bench_reduction_accuracy(report, model, red, mesh: str, band_top_hz: float = 10e3):
     """Reduced frequencies below the band top against the full sparse model (eigsh), and plain CB beside them."""
-    import scipy.sparse.linalg as spla
-
-    from ..stationary.reduction import _factorize_spd, craig_bampton
-
     t0 = time.perf_counter()
     K = model.stiffness_matrix().tocsc()
     fact = _factorize_spd(K, "auto")  # shift-invert at 0 with the reduction's own back end
@@ -244,8 +248,6 @@ def _bench_reduction_accuracy(report, model, red, mesh: str, band_top_hz: float 
 
 def bench_fmu(report):
     """Issue 6: a doStep with changed inputs on the default brake's projected system, and the build."""
-    from fmu.bench import bench_fmu as run_fmu
-
     model = _default_model(report)
     r = run_fmu(model.projected.system, mu=0.7, omega=6.2, band_hz=(500.0, 10000.0))
     report.record("fmu", r)
@@ -257,10 +259,6 @@ def bench_fmu(report):
 
 def bench_transient(report):
     """Issue 5: verification of the default case, and solve_ivp against exact expm stepping."""
-    from transient import benchmark_expm, verify
-
-    from ..minimal import two_dof, two_dof_threshold
-
     sys2 = two_dof(c=0.0)
     r = benchmark_expm(sys2.at(sys2.point(1.3 * two_dof_threshold(), 0.0)), t_end=0.05)
     report.record("transient_expm_2dof", r)
@@ -286,11 +284,6 @@ def bench_transient(report):
 
 def bench_propensity(report):
     """Issue 9: Monte Carlo samples per second on the default brake (1, 2 local workers, 2-worker LocalCluster)."""
-    from ..analysis import build_model
-    from ..config import default_config
-    from ..eigen import spectrum
-    from ..propensity import DaskExecutor, LocalExecutor, SerialExecutor, brake_evaluator, run_propensity, spec_from_config
-
     model = _default_model(report)
     cfg = default_config()
     t0 = time.perf_counter()
@@ -314,9 +307,6 @@ def bench_propensity(report):
         inb = sel[(sel.imag >= 2 * np.pi * 500.0) & (sel.imag <= 2 * np.pi * 10000.0)]
         n_u = int(np.sum(inb.real > 1e-9 * np.abs(inb))), int(ref.unstable_mask().sum())
         return df, ds, len(i) == len(ref), n_u
-
-    from ..config import plate_from_config
-    from ..damping_terms import brake_damping, with_damping
 
     dc = cfg["disc"]
     disc = plate_from_config(cfg).modes(nodal_circles=dc["nodal_circles"], max_nodal_diameters=dc["max_nodal_diameters"])
@@ -353,7 +343,6 @@ def bench_propensity(report):
         return res, total, steady, startup
 
     rows = {}
-    import os
 
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     report.line(f"  load average {load:.1f} on {os.cpu_count()} cores (other jobs share the machine)")
@@ -394,9 +383,6 @@ def bench_propensity(report):
 
 def bench_disc(report):
     """Issue 7: all modes up to 16 kHz of the default top-hat disc (axisymmetric solid) against the Kirchhoff plate."""
-    from ..disc import AnnularPlate, InnerEdge
-    from ..disc.axisymmetric import KINDS, TopHatDisc
-
     f_max = 16e3
     disc = TopHatDisc()
     solve = lambda: disc.modes(None, None, max_frequency=2 * np.pi * f_max)  # noqa: E731
@@ -447,9 +433,6 @@ def bench_threads(report):
     the same model, machine and load; the ratio decides :data:`squeal.threads.DEFAULT_THREADS`.
     """
     from threadpoolctl import threadpool_limits
-
-    from ..eigen import solve_standard, spectrum
-    from ..threads import DEFAULT_THREADS, current
 
     model = _default_model(report)
     point = model.point(0.7, 6.2)

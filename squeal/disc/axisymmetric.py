@@ -748,7 +748,6 @@ def solid_3d_frequencies(disc: TopHatDisc, element_size: float = 0.004, sectors:
     the rings of vertices (``sectors`` samples per ring separate l from every l' < sectors - l).
     Needs scikit-fem (the ``test`` extra). Supports other than clamped are not modelled.
     """
-    import scipy.sparse.linalg as spla
     from skfem import Basis, BilinearForm, ElementHexS2, ElementVector, MeshHex, MeshHex2, asm, condense
     from skfem.helpers import ddot, dot, sym_grad, trace
 

@@ -1,6 +1,6 @@
 """Several disc-mode sets seen as one: e.g. the plate's out-of-plane modes with the in-plane modes.
 
-The coupling (:func:`squeal.coupling.couple`) needs only the mode protocol: ``k``, ``l``,
+The coupling (:func:`squeal.core.coupling.couple`) needs only the mode protocol: ``k``, ``l``,
 ``kind``, ``omega`` (rad/s), ``damping_ratio`` and ``surface_displacements``. Modes of different
 models are orthogonal by construction when their kinds differ (out-of-plane and in-plane motion
 of a symmetric disc do not couple in the mass), so they can be stacked. Labels stay unique

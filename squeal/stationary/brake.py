@@ -190,6 +190,7 @@ from ..checks import nonnegative, positive
 from ..errors import ParameterError, nearest
 from . import solid
 from .model import Contacts, Damping, Nodes, Spring, StationaryModel
+from . import reduction
 
 __all__ = [
     "BrakeGeometry",
@@ -708,9 +709,7 @@ def low_rank_factor(matrix, tol: float = 1e-10, max_block: int = 8000):
     (n x r) with orthonormal columns, w > 0. The factor of :mod:`squeal.stationary.reduction`
     (dense ``eigh`` per connected block of the nonzero rows), with blocks up to *max_block* rows.
     """
-    from .reduction import low_rank_factor as factor
-
-    return factor(matrix, tol=tol, max_support=max_block)
+    return reduction.low_rank_factor(matrix, tol=tol, max_support=max_block)
 
 
 def spring_factor(spring: Spring, tol: float = 1e-10):

@@ -104,6 +104,8 @@ from ..errors import ConfigError, ParameterError, nearest
 from .linsolve import positive_definite
 from ..textfile import read_text
 from .model import Contacts, Damping, Nodes, Spring, StationaryModel
+import warnings
+from ..textfile import check_text_bytes
 
 __all__ = [
     "load_stationary",
@@ -370,10 +372,6 @@ def _read_mm(path: Path, n: int, label: _Labels) -> sps.csr_matrix:
     entry count are checked against each other; every entry is a number (numpy's parser), indices
     are integers in range; refusals name the file and the line.
     """
-    import warnings
-
-    from ..textfile import check_text_bytes
-
     try:
         fh = open(path, encoding="utf-8", errors="strict")
     except OSError as exc:

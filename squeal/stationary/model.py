@@ -17,6 +17,7 @@ import scipy.sparse as sps
 
 from ..checks import STIFFNESS_RATIO_LIMIT, nonnegative, square, stiffness_scale
 from ..errors import ParameterError, nearest
+import scipy.sparse.linalg as spla
 
 __all__ = ["Spring", "Damping", "Nodes", "Contacts", "StationaryModel", "DIRECTIONS"]
 
@@ -325,8 +326,6 @@ class StationaryModel:
         definite. One sparse symmetric elimination; a pivot below its backward error
         ``(n + 1) eps max diag`` is zero to working precision (a rigid-body mode).
         """
-        import scipy.sparse.linalg as spla
-
         K = self.stiffness_matrix()
         keep = np.ones(self.n, dtype=bool)
         keep[self.contact_dofs()[2]] = False

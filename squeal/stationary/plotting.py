@@ -8,6 +8,11 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ParameterError
+from . import solid
+from .brake import COMPONENTS, _GROUP_OF
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+from .brake import BrakeMesh, ReferenceBrake
+from .model import StationaryModel
 
 __all__ = ["COMPONENT_COLOURS", "plot_mesh"]
 
@@ -44,9 +49,6 @@ def _rgb(hexcolour: str) -> np.ndarray:
 
 def _faces_of(mesh):
     """Boundary quads of each node group with the component of the owning element and the group."""
-    from . import solid
-    from .brake import COMPONENTS, _GROUP_OF
-
     comp_names = np.array(COMPONENTS, dtype=object)
     groups = np.array([_GROUP_OF[c] for c in COMPONENTS])[mesh.element_component]
     layer = np.zeros(mesh.n_elements, dtype=bool)
@@ -130,8 +132,6 @@ def _shade(P: np.ndarray, base: np.ndarray, light: np.ndarray) -> np.ndarray:
 
 
 def _draw(ax, mesh, offsets, elev, azim, show_disc, title, zoom=1.3, disc_alpha=1.0):
-    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
-
     quads, names, groups = _faces_of(mesh)
     P = mesh.xyz[quads].copy()  # (nf, 4, 3)
     for name, off in offsets.items():
@@ -184,9 +184,6 @@ def plot_mesh(model_or_mesh, path, *, title: str | None = None, dpi: int = 160, 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.patches import Patch
-
-    from .brake import BrakeMesh, ReferenceBrake
-    from .model import StationaryModel
 
     obj = model_or_mesh
     mesh = obj.mesh if isinstance(obj, ReferenceBrake) else obj if isinstance(obj, BrakeMesh) else None

@@ -141,6 +141,7 @@ from ..errors import ParameterError, nearest
 from .damping import complex_stiffness_factor, damping_matrix
 from .linsolve import factorize, pardiso_available
 from .model import Damping, Spring, StationaryModel
+from .linsolve import Factorization
 
 __all__ = [
     "BOUNDARY_SPRINGS",
@@ -761,8 +762,6 @@ def _woodbury_interior(K_phys, P, rest, pivots, i, solver):
     of ~1e-16 (see the module docstring for what that does to the reduced frequencies).
     Returns a :class:`~squeal.stationary.linsolve.Factorization`.
     """
-    from .linsolve import Factorization
-
     t0 = time.perf_counter()
     K_phys = sps.csr_matrix(K_phys)
     ri = rest[i]

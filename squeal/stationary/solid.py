@@ -34,6 +34,7 @@ import numpy as np
 import scipy.sparse as sps
 
 from ..errors import ParameterError
+from ..errors import nearest
 
 __all__ = [
     "ELEMENT_KINDS",
@@ -169,8 +170,6 @@ def cylindrical_axes(theta: np.ndarray) -> np.ndarray:
 # ---------------------------------------------------------------------------------------- elements
 def _check_kind(kind: str) -> None:
     if kind not in ELEMENT_KINDS:
-        from ..errors import nearest
-
         raise ParameterError(f"element kind '{kind}' is not one of {ELEMENT_KINDS}{nearest(kind, ELEMENT_KINDS)}")
 
 

@@ -2,7 +2,7 @@
 
 :func:`generate_case` draws an effect's size, computes the true test data and adds measurement
 noise; :func:`write_case` writes the CSV (and the base model's TOML). The rig never imports
-:mod:`squeal.gap` (the diagnosis), nor the disc models the diagnosis fits
+:mod:`squeal.studies.gap` (the diagnosis), nor the disc models the diagnosis fits
 (:mod:`squeal.disc.mindlin`, :mod:`squeal.disc.inplane`).
 """
 

@@ -72,6 +72,13 @@ from ...errors import ParameterError, nearest
 from ...io import atomic_write
 from .measure import Noise, Row, observe, to_csv
 from .ritz import AsymmetricDisc, PointMass, RitzPlate
+from ...disc.axisymmetric import HubSupport, TopHatDisc
+from ...disc.axisymmetric import HubSupport
+from ...model.build import solve_point
+from .friction import rig_brake
+from .friction import squeal_rows
+from .rotating import spinning_squeal_rows
+from .rotating import stiffening
 
 __all__ = ["EFFECTS", "RigCase", "generate_case", "write_case", "PAPER_DISC", "BASE_PAD_MODULUS", "BASE_DAMPING_RATIO"]
 
@@ -154,8 +161,6 @@ def _ritz(thickness: float = PAPER_DISC["thickness"]) -> dict:
 
 
 def _solid_modes(thickness: float, support=None, per_family: int = 4):
-    from ...disc.axisymmetric import HubSupport, TopHatDisc
-
     d = TopHatDisc.annulus(PAPER_DISC["inner_radius"], PAPER_DISC["outer_radius"], thickness,
                            PAPER_DISC["youngs_modulus"], PAPER_DISC["poissons_ratio"], PAPER_DISC["density"],
                            support=HubSupport.clamped() if support is None else support)
@@ -199,8 +204,6 @@ def _none_disc(rng, size):
 
 
 def _hub(rng, size):
-    from ...disc.axisymmetric import HubSupport
-
     h = PAPER_DISC["thickness"]
     clamped = _out_of_plane(_solid_clamped(h))
     for _ in range(50):
@@ -272,9 +275,6 @@ def _asymmetry(rng, size):
 @functools.cache
 def _assembly_truth(pad_modulus: float, damping_ratio: float) -> tuple:
     """(frequency_hz, sigma_per_s, dominant l or -1) of the identified modes of the rebuilt coarse brake."""
-    from ...analysis import solve_point
-    from .friction import rig_brake
-
     model = rig_brake(float(pad_modulus), float(damping_ratio), _PRESSURE)
     res = solve_point(model, model.point(0.0, 0.0), _BAND_HZ, use_projection=False)
     out = []
@@ -310,8 +310,6 @@ _SQUEAL_CONDITIONS = ((6.2, 0.7), (6.2, 0.5))  # (Omega rad/s, mu) of the squeal
 
 
 def _squeal_rows(slope: float, modes: int) -> list[Row]:
-    from .friction import squeal_rows
-
     rows = []
     for omega, mu in _SQUEAL_CONDITIONS:
         rows += squeal_rows(slope, omega=omega, mu=mu, pressure=_PRESSURE, max_modes=modes)[0]
@@ -333,8 +331,6 @@ _SPIN_LOW = 6.2  # rad/s, the reference (paper's) speed of the spinning-disc squ
 
 
 def _gyroscopic(rng, size, modes):
-    from .rotating import spinning_squeal_rows
-
     top = float(rng.uniform(900.0, 1500.0)) if size is None else 900.0 + 600.0 * float(size)
     speeds = (_SPIN_LOW, top / 3.0, 2.0 * top / 3.0, top)
     plate = RitzPlate(**PAPER_DISC)
@@ -348,8 +344,6 @@ def _gyroscopic(rng, size, modes):
 
 def _family_lambda(plate, n: int, spin: float) -> float:
     """Southwell coefficient (omega^2(Omega) - omega^2(0)) / Omega^2 of the (0, n) mode at *spin*."""
-    from .rotating import stiffening
-
     return float(stiffening(plate, spin, [0], [n])[0] / spin**2)
 
 

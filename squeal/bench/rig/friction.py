@@ -13,7 +13,7 @@ rig hears every mode that grows, also ones the base model has stable); each is i
 its shape with the transient module's exact ``expm`` stepping (:func:`transient.linear.simulate_system`,
 in the invariant subspace below 12 kHz) and its frequency and growth rate are read from the
 record (:func:`transient.estimate.estimate_mode`): a squeal row per mode that grows. Nothing of
-this goes through the diagnosis's linearised friction term (:mod:`squeal.friction_law`) or its
+this goes through the diagnosis's linearised friction term (:mod:`squeal.core.friction_law`) or its
 projected solver. (Started from the base model's mode shapes instead, the records of a
 strongly changed system mix many modes and the estimates drift by up to 10 % at mu' = 0.35 s/m.)
 
@@ -31,6 +31,17 @@ import numpy as np
 import scipy.sparse as sps
 
 from .measure import Row
+from ...model import build as model_build
+from ...model.config import validate
+from transient import DiscFrameModel
+from ...stationary.brake import build_reference_brake
+from ...stationary.damping import damping_matrix
+from ...core.eigen import solve_standard, spectrum
+from ...core.system import SecondOrderSystem
+from transient.estimate import estimate_mode
+from transient.filtering import band_filter
+from transient.linear import LinearModel, mode_state, simulate_system
+from transient.verify import span_for
 
 __all__ = ["squeal_rows", "slope_system", "rig_brake"]
 
@@ -39,28 +50,20 @@ _BAND_HZ = (500.0, 10000.0)
 
 @functools.lru_cache(maxsize=3)
 def rig_brake(pad_modulus: float = 8.0e9, damping_ratio: float = 0.001, pressure: float = 1.0e6):
-    """The coarse reference brake rebuilt with these inputs (an :class:`~squeal.analysis.AnalysisModel`).
+    """The coarse reference brake rebuilt with these inputs (an :class:`~squeal.model.build.AnalysisModel`).
 
     With the defaults it is exactly the brake the rig's base configuration describes (static
     contact at the configuration's first mu and speed).
     """
-    from ...analysis import build_model
-    from ...config import validate
-
     cfg = validate({"stationary": {"mesh": "coarse", "pad_modulus": float(pad_modulus)},
                     "analysis": {"stationary_damping_ratio": float(damping_ratio)},
                     "contact": {"line_pressure_pa": float(pressure)}}, "virtual rig")
-    return build_model(cfg, projected=False)
+    return model_build.build_model(cfg, projected=False)
 
 
 @functools.cache
 def _base_brake(pressure: float):
     """The base coarse brake, N_j and the pad theta DOFs of the active contacts."""
-    from transient import DiscFrameModel
-
-    from ...stationary.brake import build_reference_brake
-    from ...stationary.damping import damping_matrix
-
     brake = rig_brake(pressure=pressure).brake
     area = build_reference_brake("coarse").piston_area
     pads = np.array(brake.stationary.contacts.pad, dtype=object)
@@ -76,8 +79,6 @@ def _base_brake(pressure: float):
 
 @functools.cache
 def _base(omega: float, mu: float, pressure: float):
-    from ...eigen import solve_standard, spectrum
-
     brake, forces, iv = _base_brake(pressure)
     point = brake.system.point(mu, omega)
     spec = spectrum(brake.system.at(point), solve_standard, point=point).band(*_BAND_HZ)
@@ -86,8 +87,6 @@ def _base(omega: float, mu: float, pressure: float):
 
 def slope_system(slope: float, *, omega: float = 6.2, mu: float = 0.7, pressure: float = 1.0e6):
     """(Eq. 24 at the point with the friction-slope damping added, the base spectrum in the band)."""
-    from ...system import SecondOrderSystem
-
     brake, point, spec, forces, iv = _base(float(omega), float(mu), float(pressure))
     sys0 = brake.system.at(point)
     TQ = brake.T @ brake.Q
@@ -110,13 +109,6 @@ def squeal_rows(slope: float, *, omega: float = 6.2, mu: float = 0.7, pressure: 
     of them; each is integrated from its shape and its frequency and growth rate are read from
     the record (the record's dominant pole); a row is kept when the measured growth is positive.
     """
-    from transient.estimate import estimate_mode
-    from transient.filtering import band_filter
-    from transient.linear import LinearModel, mode_state, simulate_system
-    from transient.verify import span_for
-
-    from ...eigen import solve_standard, spectrum
-
     system, base = slope_system(slope, omega=omega, mu=mu, pressure=pressure)
     spec = spectrum(system, solve_standard).band(*_BAND_HZ)
     model = LinearModel(system)

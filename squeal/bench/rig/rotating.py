@@ -47,6 +47,10 @@ from ...checks import positive
 from ...errors import ParameterError
 from .legendre import legendre_table
 from .measure import Row
+from dataclasses import replace
+from ...core.system import SecondOrderSystem
+from .friction import rig_brake
+from ...core.eigen import solve_standard, spectrum
 
 __all__ = ["CentrifugalPrestress", "geometric_stiffness", "stiffening", "spinning_squeal_rows"]
 
@@ -138,8 +142,6 @@ def geometric_stiffness(plate, n: int, prestress: CentrifugalPrestress) -> np.nd
 
 @functools.lru_cache(maxsize=64)
 def _family_omega2(plate, n: int, spin: float, count: int) -> np.ndarray:
-    from dataclasses import replace
-
     w2, _ = replace(plate, spin_rad_s=float(spin)).omega2(n)
     return w2[:count]
 
@@ -157,9 +159,6 @@ def stiffening(plate, spin_rad_s: float, k, n) -> np.ndarray:
 
 def spinning_system(plate, spin_rad_s: float, *, mu: float, pressure: float):
     """Eq. 24 of the rig's coarse brake at (mu, Omega) with the disc's rotating-frame stiffening added."""
-    from ...system import SecondOrderSystem
-    from .friction import rig_brake
-
     brake = rig_brake(pressure=pressure).brake
     point = brake.system.point(float(mu), float(spin_rad_s))
     sys0 = brake.system.at(point)
@@ -176,8 +175,6 @@ def spinning_squeal_rows(plate, speeds, *, mu: float = 0.7, pressure: float = 1.
 
     Each row: frequency (Hz), growth rate sigma_per_s (1/s) of the eigenvalue, the speed and mu.
     """
-    from ...eigen import solve_standard, spectrum
-
     rows = []
     for spin in speeds:
         spec = spectrum(spinning_system(plate, float(spin), mu=mu, pressure=pressure), solve_standard).band(*band_hz)

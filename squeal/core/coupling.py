@@ -1,0 +1,284 @@
+"""The moving-load coupling of disc and stationary parts: Eq. 24 assembled as parametric terms.
+
+Conventions follow ``docs/formulation.md`` (sections 'Conventions', 'Friction signs', 'Eq. 24 in compact form'):
+
+* ground-fixed cylindrical axes, disc spinning at Omega about +z, disc-frame angle
+  phi = theta - Omega t;
+* contact node i at (r_i, theta_i) on side s_i (+1: pad above the disc, on z = +h/2);
+* friction on the pad: f_theta,i = mu~_i p_i with mu~_i = d s_i mu_i, d = sign(Omega);
+* ``S(i, m)``: the disc's normal surface displacement of mode m at contact i (Eq. 18);
+  ``S' = S + diag(mu~) U`` with U the tangential surface displacement, so that the friction
+  couple of both pads adds up (the printed Eq. 10 makes them cancel; see docs/formulation.md,
+  section 'The friction couple');
+* ``xi = [u_p, v_p, y, x_o]``, ``x = T xi`` (``w_p = S y``, Eq. 23), and the row operator
+  ``L = [P_u; P_v - diag(mu~) P_w; S'^H P_w; P_o]``::
+
+      M24 = L M T + D_M,   C24 = L C T + D_C,   K24 = L K T + D_K
+
+  with the disc blocks (Eq. 20) D_M = I, D_C = diag(2 xi omega + 2 i l Omega),
+  D_K = diag(omega^2 - l^2 Omega^2 + 2 i xi omega l Omega) on the y rows and columns.
+
+L = L0 + (d mu) L1 and K = K0 + sum_j k_j K_j, so every matrix is stored as terms in
+``d mu``, Omega, Omega^2 and k_j (:class:`~squeal.core.parametric.ParametricSystem`).
+
+Real form: pairing the disc modes (k, +l), (k, -l) into cos/sin modes by the unitary
+``Q = [[1, -i], [1, i]] / sqrt 2`` makes every term real (the physics is real), which halves the
+work of the eigen solve and makes the spectrum exactly closed under conjugation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sps
+
+from ..errors import ParameterError, nearest
+from .parametric import ParametricSystem, Term
+from ..stationary.damping import complex_stiffness_factor, damping_matrix
+
+__all__ = ["CoupledBrake", "couple", "disc_pairing", "disc_kinds", "KIND_TAGS"]
+
+
+def _dense(a) -> np.ndarray:
+    return a.toarray() if sps.issparse(a) else np.asarray(a)
+
+
+#: Short tags of the disc-mode kinds in DOF labels ('' for out-of-plane, the plate's only kind).
+KIND_TAGS = {"out_of_plane": "", "in_plane_radial": "ir", "in_plane_tangential": "it"}
+
+
+def disc_kinds(disc) -> list[str]:
+    """The kind of each disc mode: the model's ``kind`` array, or all 'out_of_plane'."""
+    kind = getattr(disc, "kind", None)
+    kinds = ["out_of_plane"] * len(disc.k) if kind is None else [str(x) for x in kind]
+    for x in kinds:
+        if x not in KIND_TAGS:
+            raise ParameterError(f"disc mode kind '{x}'{nearest(x, KIND_TAGS)}; valid: {list(KIND_TAGS)}")
+    return kinds
+
+
+def disc_pairing(k: np.ndarray, l: np.ndarray, kind=None) -> np.ndarray:
+    """Unitary Q (N x N) taking complex disc coordinates y to real cos/sin coordinates eta.
+
+    ``y = Q eta``. Modes with l = 0 are kept; each (k, +l), (k, -l) pair of the same *kind*
+    (e.g. out-of-plane and in-plane modes of one family share k and l) becomes
+    ``y_+ = (eta_c - i eta_s)/sqrt 2``, ``y_- = (eta_c + i eta_s)/sqrt 2``.
+    """
+    n = len(k)
+    kind = [""] * n if kind is None else [str(x) for x in kind]
+    if len(kind) != n:
+        raise ParameterError(f"kind: expected ({n},) but found ({len(kind)},)")
+    Q = np.zeros((n, n), dtype=complex)
+    used = np.zeros(n, dtype=bool)
+    index = {}
+    for i, key in enumerate(zip(kind, (int(x) for x in k), (int(x) for x in l))):
+        if key in index:
+            raise ParameterError(f"disc modes {index[key]} and {i} have the same label {key}: (kind, k, l) must be unique")
+        index[key] = i
+    for i, (kk, ll) in enumerate(zip(k, l)):
+        if used[i]:
+            continue
+        if ll == 0:
+            Q[i, i] = 1.0
+            used[i] = True
+            continue
+        j = index.get((kind[i], int(kk), -int(ll)))
+        if j is None:
+            raise ParameterError(f"disc mode {kind[i] or ''}({kk},{ll}) has no partner ({kk},{-ll}) for the real form")
+        p, m = (i, j) if ll > 0 else (j, i)
+        s = 1 / np.sqrt(2)
+        Q[p, p], Q[p, m] = s, -1j * s  # column p is eta_c, column m is eta_s
+        Q[m, p], Q[m, m] = s, 1j * s
+        used[i] = used[j] = True
+    return Q
+
+
+@dataclass(frozen=True)
+class CoupledBrake:
+    """The assembled moving-load system of Eq. 24 with what is needed to interpret its modes.
+
+    Attributes
+    ----------
+    system : ParametricSystem
+        The terms of M24, C24, K24 on xi = [u_p, v_p, y (or eta), x_o].
+    T : ndarray (n_stationary, n_xi)
+        x = T xi in the complex disc basis (``w_p = S y``).
+    Q : ndarray (n_xi, n_xi)
+        xi_complex = Q xi_system (identity unless ``real``).
+    disc_slice : slice
+        Position of the disc coordinates in xi.
+    disc_l, disc_k : ndarray
+        Labels of the disc modes (complex basis).
+    disc_omega : ndarray
+        Disc natural frequencies (rad/s).
+    stationary : StationaryModel
+    contact_mask : ndarray of bool
+        The contacts that couple (True) among ``stationary.contacts``.
+    mu_profile : ndarray
+        Relative friction coefficient per active contact (mu_i = mu * profile_i).
+    real : bool
+    disc : disc modes
+        The disc model used (e.g. :class:`~squeal.disc.PlateModes`).
+    damping : matrix
+        The stationary damping matrix C used (N s/m).
+    """
+
+    system: ParametricSystem
+    T: np.ndarray
+    Q: np.ndarray
+    disc_slice: slice
+    disc_k: np.ndarray
+    disc_l: np.ndarray
+    disc_omega: np.ndarray
+    stationary: object
+    contact_mask: np.ndarray
+    mu_profile: np.ndarray
+    real: bool
+    disc: object = None
+    damping: object = None
+
+    @property
+    def n(self) -> int:
+        return self.system.n
+
+
+def couple(
+    stationary,
+    disc,
+    *,
+    damping=None,
+    contact_mask=None,
+    mu_profile=None,
+    real: bool = True,
+) -> CoupledBrake:
+    """Assemble Eq. 24 for a stationary model and a disc.
+
+    Parameters
+    ----------
+    stationary : StationaryModel
+        Full or Craig-Bampton-reduced model; its contact nodes must be DOFs of it.
+    disc : disc modes
+        Anything with ``omega`` (rad/s), ``damping_ratio``, ``k``, ``l`` and
+        ``surface_displacements(r, theta, side) -> (normal, tangential)`` (rows: points),
+        e.g. :class:`~squeal.disc.PlateModes`.
+    damping : array_like (n, n) or None
+        The stationary damping matrix C (N s/m). ``None``: formed from
+        ``stationary.damping`` by :func:`squeal.stationary.damping.damping_matrix`.
+    contact_mask : array of bool, optional
+        Contacts that touch the disc (e.g. from the static contact analysis); others drop out
+        of the coupling and become ordinary DOFs. Default: all.
+    mu_profile : array, optional
+        mu_i / mu for each active contact (default 1: uniform friction).
+    real : bool
+        Use the real cos/sin disc basis (exact, faster); ``False`` keeps the paper's complex form.
+        Structural damping of the stationary model (``Damping(kind="structural")``) multiplies
+        every stationary stiffness term by ``1 + i eta``: the terms then stay complex.
+    """
+    n = stationary.n
+    nc_all = len(stationary.contacts)
+    mask = np.ones(nc_all, dtype=bool) if contact_mask is None else np.asarray(contact_mask, dtype=bool)
+    if mask.shape != (nc_all,):
+        raise ParameterError(f"contact_mask: expected ({nc_all},) but found {mask.shape}")
+    if not mask.any():
+        raise ParameterError("contact set is empty: no contact node touches the disc")
+    iu_all, iv_all, iw_all = stationary.contact_dofs()
+    iu, iv, iw = iu_all[mask], iv_all[mask], iw_all[mask]
+    j = int(mask.sum())
+    profile = np.ones(j) if mu_profile is None else np.asarray(mu_profile, dtype=float)
+    if profile.shape != (j,) or not np.all(np.isfinite(profile)) or np.any(profile < 0):
+        raise ParameterError(f"mu_profile: expected {j} finite values >= 0 but found shape {profile.shape}")
+    r_all, th_all = stationary.contact_coordinates()
+    r, th = r_all[mask], th_all[mask]
+    side = stationary.contacts.side[mask].astype(float)
+    kinds = disc_kinds(disc)
+    S, U = disc.surface_displacements(r, th, side)
+    S = np.asarray(S, dtype=complex)
+    U = np.asarray(U, dtype=complex)
+    N = S.shape[1]
+    contact_set = np.zeros(n, dtype=bool)
+    contact_set[np.concatenate([iu, iv, iw])] = True
+    io = np.flatnonzero(~contact_set)
+    no = io.size
+    nxi = 3 * j - j + N + no  # u, v, y, o
+    su, sv, sy, so = slice(0, j), slice(j, 2 * j), slice(2 * j, 2 * j + N), slice(2 * j + N, nxi)
+
+    T = np.zeros((n, nxi), dtype=complex)
+    T[iu, np.arange(j)] = 1.0
+    T[iv, j + np.arange(j)] = 1.0
+    T[iw, sy] = S
+    T[io, 2 * j + N + np.arange(no)] = 1.0
+
+    def rows0(X: np.ndarray) -> np.ndarray:
+        """L0 X: rows u, v, y (S^H w), o."""
+        out = np.empty((nxi, X.shape[1]), dtype=complex)
+        out[su] = X[iu]
+        out[sv] = X[iv]
+        out[sy] = S.conj().T @ X[iw]
+        out[so] = X[io]
+        return out
+
+    sw = side * profile  # mu~ = (d mu) * s * profile
+
+    def rows1(X: np.ndarray) -> np.ndarray:
+        """L1 X, the part of L proportional to d mu: -diag(s w) P_w on v rows, U^H diag(s w) P_w on y rows."""
+        out = np.zeros((nxi, X.shape[1]), dtype=complex)
+        out[sv] = -sw[:, None] * X[iw]
+        out[sy] = U.conj().T @ (sw[:, None] * X[iw])
+        return out
+
+    def terms(A, spring=None) -> list[Term]:
+        AT = _dense(A @ T) if sps.issparse(A) else np.asarray(A) @ T
+        return [Term(rows0(AT), 0, 0, spring), Term(rows1(AT), 1, 0, spring)]
+
+    if damping is None:
+        damping = damping_matrix(stationary)
+    C = np.zeros((n, n)) if damping is None else damping
+    # structural (hysteretic) damping: every stationary stiffness term times (1 + i eta), which
+    # is right for the omega > 0 roots the spectrum keeps; the system is then complex in any basis
+    loss = complex_stiffness_factor(stationary) if getattr(stationary, "damping", None) is not None else 1.0
+    if np.shape(C) != (n, n):
+        raise ParameterError(f"damping: expected ({n}, {n}) but found {np.shape(C)}")
+
+    omega = np.asarray(disc.omega, dtype=float)
+    xi = np.asarray(disc.damping_ratio, dtype=float) * np.ones(N)
+    l = np.asarray(disc.l, dtype=float)
+
+    def disc_block(values) -> np.ndarray:
+        out = np.zeros((nxi, nxi), dtype=complex)
+        out[sy, sy] = np.diag(values)
+        return out
+
+    M_terms = terms(stationary.mass) + [Term(disc_block(np.ones(N)))]
+    C_terms = terms(C) + [Term(disc_block(2 * xi * omega)), Term(disc_block(2j * l), omega_power=1)]
+    K_terms = terms(stationary.stiffness * loss)
+    for s in stationary.springs:
+        K_terms += terms(s.matrix * loss, spring=s.name)
+    K_terms += [
+        Term(disc_block(omega**2)),
+        Term(disc_block(2j * xi * omega * l), omega_power=1),
+        Term(disc_block(-(l**2)), omega_power=2),
+    ]
+    pad_names = [stationary.contacts.pad[i] for i in np.flatnonzero(mask)]
+    nodes = stationary.contacts.nodes[mask]
+    labels = (
+        [f"{p}:{nd}:r" for p, nd in zip(pad_names, nodes)]
+        + [f"{p}:{nd}:theta" for p, nd in zip(pad_names, nodes)]
+        + [f"disc:{KIND_TAGS[t]}({kk},{ll})" for t, kk, ll in zip(kinds, disc.k, disc.l)]
+        + [f"{stationary.dof_direction[i]}:{stationary.dof_node[i]}:{i}" for i in io]
+    )
+    system = ParametricSystem(tuple(labels), tuple(M_terms), tuple(C_terms), tuple(K_terms),
+                              tuple((s.name, s.value) for s in stationary.springs))
+    Q = np.eye(nxi, dtype=complex)
+    if real:
+        Q[sy, sy] = disc_pairing(np.asarray(disc.k), np.asarray(disc.l), kinds)
+        system = system.transform(Q, real=loss == 1.0)
+        labels_real = list(labels)
+        for i in range(N):
+            col = Q[sy, sy][:, i]
+            m = int(np.argmax(np.abs(col)))
+            kind = "" if disc.l[m] == 0 else ("c" if np.isrealobj(col[m]) or abs(col[m].imag) < 1e-12 else "s")
+            labels_real[2 * j + i] = f"disc:{KIND_TAGS[kinds[m]]}({disc.k[m]},{abs(int(disc.l[m]))}){kind}"
+        system = ParametricSystem(tuple(labels_real), system.M, system.C, system.K, system.springs)
+    return CoupledBrake(system, T, Q, sy, np.asarray(disc.k), np.asarray(disc.l, dtype=int), omega, stationary, mask, profile,
+                        real, disc, C)

@@ -1,0 +1,2 @@
+"""The model layer: the configuration (:mod:`.config`: schema, loading, checks) and the brake model built
+from it (:mod:`.build`: stationary model, static contact, reduction, disc modes, Eq. 24, projection)."""

@@ -1,0 +1,237 @@
+"""The analysis job behind ``squeal analyze``: build, reduce, couple, solve, report.
+
+Steps (paper section 5): stationary model (the reference brake, or an imported one), static
+contact at the line pressure (nodes that lift off drop out), Craig-Bampton reduction, disc
+modes, the moving-load assembly of Eq. 24, and the complex eigen solve at every operating
+point (mu, Omega). Everything needed to re-evaluate at new inputs is kept in
+:class:`AnalysisModel`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .config import disc_from_config
+from ..core.coupling import CoupledBrake, couple
+from ..core.eigen import Spectrum, solve_standard, spectrum
+from ..errors import ConfigError, ParameterError, nearest
+from ..core.participation import EnergyPartition, ModeParticipation
+from ..core.subspace import ProjectedSystem, project_modes
+from pathlib import Path
+from ..stationary.importing import check_contacts_on_disc, load_stationary
+from ..stationary.brake import BrakeGeometry, build_reference_brake
+from ..stationary.model import Damping
+from ..stationary.contact import static_contact
+from ..stationary.reduction import craig_bampton
+from ..stationary.damping import damping_matrix
+
+__all__ = ["AnalysisModel", "OperatingResult", "build_model", "solve_point"]
+
+
+@dataclass(frozen=True)
+class AnalysisModel:
+    """The assembled, parametric brake with what produced it.
+
+    Attributes
+    ----------
+    brake : CoupledBrake
+    projected : ProjectedSystem or None
+        The subspace fast path (built when asked for).
+    partition : EnergyPartition
+    info : dict
+        Sizes and times of the build steps (s).
+    """
+
+    brake: CoupledBrake
+    projected: ProjectedSystem | None
+    partition: EnergyPartition
+    info: dict = field(default_factory=dict)
+
+    def point(self, mu: float, omega: float, springs=None):
+        return self.brake.system.point(mu, omega, springs)
+
+
+@dataclass(frozen=True)
+class OperatingResult:
+    """The modes in the band at one operating point, with their participation."""
+
+    spectrum: Spectrum
+    participation: tuple[ModeParticipation, ...]
+
+    def to_dict(self) -> dict:
+        s = self.spectrum
+        p = s.point
+        return {
+            "friction_coefficient": p.mu,
+            "omega_rad_s": p.omega,
+            "springs": dict(p.springs),
+            "modes": [
+                {
+                    "frequency_hz": float(s.frequency_hz[i]),
+                    "sigma_per_s": float(s.sigma[i]),
+                    "noise_index": float(s.noise_index[i]),
+                    "unstable": bool(s.unstable_mask()[i]),
+                    **self.participation[i].to_dict(),
+                }
+                for i in range(len(s))
+            ],
+        }
+
+
+def _stationary_from_config(cfg: dict):
+    """(model, reference-brake wrapper or None)."""
+    st = cfg["stationary"]
+    wrapper = None
+    where = cfg.get("_path", "configuration")
+    d = cfg["disc"]
+    if st["model"] == "import":
+        model = load_stationary(st["table"], cfg.get("_base_dir", "."), where=where)
+        contacts = Path(str(st["table"].get("contacts", "contacts.csv")))
+        contacts = contacts if contacts.is_absolute() else Path(cfg.get("_base_dir", ".")) / contacts
+        check_contacts_on_disc(model, d["inner_radius"], d["outer_radius"], d["thickness"], where=str(contacts))
+    else:
+        g = BrakeGeometry()  # the reference brake's pads must lie on the configured disc (checked before the build)
+        if not d["inner_radius"] <= g.pad_inner_radius < g.pad_outer_radius <= d["outer_radius"]:
+            raise ConfigError(
+                f"{where}: [disc] the reference brake's pads cover r = {g.pad_inner_radius:g}..{g.pad_outer_radius:g} m, which must lie "
+                f"on the disc, inner_radius..outer_radius = {d['inner_radius']:g}..{d['outer_radius']:g} m (another brake: "
+                "[stationary] model = 'import')")
+
+        springs = dict(cfg.get("springs", {}))
+        factor = springs.pop("friction_layer_factor", st["friction_layer_factor"])  # terms like the springs
+        pad = springs.pop("pad_modulus", st["pad_modulus"])
+        wrapper = build_reference_brake(
+            st["mesh"], pad, factor, springs or None,
+            Damping("modal", cfg["analysis"]["stationary_damping_ratio"]), pad_anisotropy=st["pad_anisotropy"],
+        )
+        model = wrapper.model
+    ratio = cfg["analysis"]["stationary_damping_ratio"]
+    if model.damping.kind == "modal" and model.damping.ratio != ratio:
+        model = dataclasses.replace(model, damping=dataclasses.replace(model.damping, ratio=ratio))
+    springs = cfg.get("springs", {})
+    for name in springs:
+        if name not in model.spring_names:
+            raise ConfigError(f"{where}: [springs] unknown stiffness '{name}'{nearest(name, model.spring_names)}")
+    if springs:
+        model = model.with_springs(**springs)
+    model.check_spring_values(f"{where}: [springs]" if springs else where)  # against the model's own stiffness scale
+    return model, wrapper
+
+
+#: Keys of AnalysisModel.info written by the disc, assembly and projection steps.
+_ASSEMBLY_INFO = ("disc_modes", "coupled_dofs", "seconds_assembly", "projected_dofs", "seconds_projection", "seconds_total")
+
+
+def build_model(cfg: dict, *, projected: bool | None = None, progress=None, stationary_from: AnalysisModel | None = None,
+                disc=None) -> AnalysisModel:
+    """Build the :class:`AnalysisModel` described by a validated configuration.
+
+    Parameters
+    ----------
+    cfg : dict
+        From :func:`squeal.model.config.load_config` (or :func:`~squeal.model.config.default_config`).
+    projected : bool, optional
+        Build the subspace fast path (default: when ``[analysis] solver = "projected"``).
+    progress : callable, optional
+        ``progress(step_name)`` before each step.
+    stationary_from : AnalysisModel, optional
+        Reuse this model's (reduced) stationary model and contact set instead of building them
+        from ``[stationary]``, ``[contact]`` and ``[reduction]``: e.g. to couple another disc.
+    disc : disc modes, optional
+        Couple these modes (any object of the disc protocol) instead of the ``[disc]`` section's.
+    """
+    if stationary_from is not None:
+        info = {k: v for k, v in stationary_from.info.items() if k not in _ASSEMBLY_INFO}
+        # the same stationary model gives the same damping matrix: reuse it
+        return _assemble(cfg, stationary_from.brake.stationary, stationary_from.brake.contact_mask, info, projected,
+                         progress or (lambda name: None), time.perf_counter(), disc, stationary_from.brake.damping)
+    info = {}
+    say = progress or (lambda name: None)
+    t0 = time.perf_counter()
+    say("stationary model")
+    full, wrapper = _stationary_from_config(cfg)
+    info["stationary_dofs"] = full.n
+    info["seconds_stationary"] = time.perf_counter() - t0
+    mask = None
+    if cfg["contact"]["static"] and wrapper is not None:
+        say("static contact")
+        t = time.perf_counter()
+
+        contact = static_contact(wrapper, cfg["contact"]["line_pressure_pa"], mu=cfg["analysis"]["friction_coefficient"][0],
+                                 omega=cfg["analysis"]["disc_speeds"][0])
+        mask = contact.in_contact
+        info["contact_nodes_total"] = int(mask.size)
+        info["contact_nodes_active"] = int(mask.sum())
+        info["contact_area_m2"] = float(contact.contact_area)
+        info["seconds_contact"] = time.perf_counter() - t
+        # nodes that lifted off are ordinary DOFs from here on (interior of the reduction)
+        full = dataclasses.replace(full, contacts=full.contacts.subset(mask))
+        mask = None
+    band_lo, band_hi = cfg["analysis"]["band_hz"]
+    stationary = full
+    if not cfg["reduction"]["enabled"]:  # the reduction refuses a part held by nothing; unreduced, check here
+        full.check_held(f"{cfg.get('_path', 'configuration')}: [reduction] enabled = false")
+    if cfg["reduction"]["enabled"]:
+        say("Craig-Bampton reduction")
+
+        t = time.perf_counter()
+        cut = cfg["reduction"]["cutoff_hz"] or None
+        try:
+            red = craig_bampton(full, cutoff_hz=cut, band_top_hz=band_hi, residual_vectors=cfg["reduction"]["residual_vectors"])
+        except ParameterError as exc:
+            n_q = sum(d == "q" for d in full.dof_direction)
+            why = (f"the stationary model is already reduced ({n_q} generalised coordinates, e.g. exported by squeal)" if n_q
+                   else "to analyse the stationary model unreduced")
+            raise ParameterError(f"{exc}; {cfg.get('_path', 'configuration')}: {why}: set [reduction] enabled = false") from None
+        stationary = red.model
+        info["reduced_dofs"] = stationary.n
+        info["fixed_interface_modes"] = red.n_modes
+        info["residual_vectors"] = red.n_residual
+        info["seconds_reduction"] = time.perf_counter() - t
+    return _assemble(cfg, stationary, mask, info, projected, say, t0, disc)
+
+
+def _assemble(cfg, stationary, mask, info, projected, say, t0, disc=None, damping=None) -> AnalysisModel:
+    """Disc modes (from ``[disc]`` unless given), Eq. 24 and (optionally) the projection, on a built stationary model."""
+    band_hi = cfg["analysis"]["band_hz"][1]
+    if disc is None:
+        say("disc modes")
+        disc = disc_from_config(cfg)
+    say("assembly of Eq. 24")
+    t = time.perf_counter()
+
+    C = damping_matrix(stationary) if damping is None else damping
+    brake = couple(stationary, disc, damping=C, contact_mask=mask)
+    info["coupled_dofs"] = brake.n
+    info["disc_modes"] = len(disc)
+    info["seconds_assembly"] = time.perf_counter() - t
+    use_proj = cfg["analysis"]["solver"] == "projected" if projected is None else projected
+    proj = None
+    if use_proj:
+        say("projection basis")
+        t = time.perf_counter()
+        cut = cfg["analysis"]["projection_cutoff_hz"] or 1.2 * band_hi
+        ref = brake.system.point(cfg["analysis"]["friction_coefficient"][0], cfg["analysis"]["disc_speeds"][-1])
+        proj = project_modes(brake.system, cutoff_hz=cut, enrich_at=ref)
+        info["projected_dofs"] = proj.basis.shape[1]
+        info["seconds_projection"] = time.perf_counter() - t
+    info["seconds_total"] = time.perf_counter() - t0
+    return AnalysisModel(brake, proj, EnergyPartition(brake), info)
+
+
+def solve_point(model: AnalysisModel, point, band_hz=(0.0, np.inf), *, solver=solve_standard,
+                use_projection: bool | None = None) -> OperatingResult:
+    """Spectrum in *band_hz* at *point* with the participation of every mode."""
+    use = model.projected is not None if use_projection is None else use_projection
+    if use:
+        s = model.projected.solve(point, solver)
+    else:
+        s = spectrum(model.brake.system.at(point), solver, point=point)
+    s = s.band(*band_hz)
+    springs = dict(point.springs)
+    parts = tuple(model.partition.many(s.eigenvalues, s.vectors, springs)) if len(s) else ()
+    return OperatingResult(s, parts)
