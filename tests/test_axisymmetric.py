@@ -21,9 +21,10 @@ from squeal import AnnularPlate
 from squeal.core.coupling import couple
 from squeal.disc.axisymmetric import HubSupport, TopHatDisc, solid_3d_comparison
 from squeal.disc.fit import TABLE1_FE_HZ, fit_top_hat, out_of_plane_frequencies
-from squeal.core.eigen import solve_pencil, solve_standard, spectrum
+from squeal.core.eigen import solve_standard, spectrum
 from squeal.errors import ParameterError
 
+from bounds import assert_closed_under_conjugation
 from toy import toy_stationary
 
 E, NU, RHO = 1.2e11, 0.211, 7200.0
@@ -194,10 +195,9 @@ def test_coupling_accepts_axisymmetric_modes(default_modes):
         # undamped and frictionless: purely imaginary spectrum (the bound 1e-9 |lambda|)
         assert np.all(s.sigma <= 1e-9 * np.abs(s.eigenvalues))
     c = couple(st, disc, damping=1e-5 * st.stiffness_matrix().toarray(), real=False)
-    lam, _, _ = solve_pencil(c.system.at(c.system.point(0.7, 6.2)))
-    # complex form: closed under conjugation to QZ accuracy (1e-9 relative)
-    for x in lam:
-        assert np.min(np.abs(lam - np.conj(x))) < 1e-9 * abs(x)
+    # complex form: closed under conjugation to QZ accuracy, eta kappa of each eigenvalue (a
+    # fixed 1e-9 relative was reached at 5.7e-10)
+    assert_closed_under_conjugation(c.system.at(c.system.point(0.7, 6.2)))
 
 
 # --------------------------------------------------------------------------- 6. bad input

@@ -88,9 +88,7 @@ def test_output_paths_are_refused_before_computing(tmp_path, capsys, case):
     (tmp_path / "m.csv").write_text("kind,frequency_hz\ndisc_mode,700\ndisc_mode,1200\ndisc_mode,2000\n")
     argv, arg, path = _output_cases(tmp_path)[case]
     before = _files(tmp_path)
-    t0 = time.perf_counter()
-    _refused(capsys, argv, arg, path)
-    assert time.perf_counter() - t0 < 5  # (no build: the fixture would have failed it)
+    _refused(capsys, argv, arg, path)  # before any build: the fixture fails a build
     assert _files(tmp_path) == before and (tmp_path / "a_file").read_text() == "keep\n"
 
 

@@ -1,7 +1,5 @@
 """The reference brake: size, symmetry, definiteness, springs as exact terms, components."""
 
-import time
-
 import numpy as np
 import pytest
 import scipy.sparse as sps
@@ -76,11 +74,8 @@ def contact_count(divisions):
 
 
 def test_default_mesh_has_20000_dofs_and_builds_quickly():
-    t0 = time.perf_counter()
-    model = brake.reference_brake()
-    elapsed = time.perf_counter() - t0
+    model = brake.reference_brake()  # its build time is measured by `squeal bench stationary`, not here
     assert model.n >= 20_000
-    assert elapsed < 30.0, f"default reference brake took {elapsed:.1f} s to build"
     # a coarse contact face of its own: 6 x 11 nodes per pad
     assert brake.PAD_DIVISIONS["default"] == (5, 10)
     assert len(model.contacts) == contact_count((5, 10)) == 132

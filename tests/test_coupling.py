@@ -9,6 +9,7 @@ from squeal.core.eigen import (backward_errors, condition_numbers, solve_pencil,
                           spectrum)
 from squeal.core.minimal import two_dof, two_dof_threshold
 
+from bounds import assert_closed_under_conjugation
 from toy import toy_disc, toy_stationary
 
 
@@ -100,12 +101,11 @@ def test_structural_damping_enters_as_complex_stiffness(toy):
 def test_spectrum_closed_under_conjugation_complex_form(toy):
     st, disc = toy
     brake = couple(st, disc, damping=1e-5 * st.stiffness_matrix().toarray(), real=False)
-    sys = brake.system.at(brake.system.point(0.7, 6.2))
-    lam, _, _ = solve_pencil(sys)
     # the complex (paper) form has complex matrices; the physics is real, so each lambda has
-    # its conjugate in the set, to the accuracy of QZ (1e-9 relative)
-    for x in lam:
-        assert np.min(np.abs(lam - np.conj(x))) < 1e-9 * abs(x)
+    # its conjugate in the set, to the accuracy of QZ: its eta kappa, not a fixed 1e-9 relative
+    # (measured 2.5e-10 relative on Haswell, 3.6e-10 on Sandybridge kernels; QZ's backward error
+    # on this unbalanced pencil is up to 8.8e-10, eta kappa up to 2.6e-8)
+    assert_closed_under_conjugation(brake.system.at(brake.system.point(0.7, 6.2)))
 
 
 def test_real_form_equals_complex_form_and_naive_solver(toy):
@@ -271,16 +271,25 @@ def test_left_vectors_solve_the_adjoint_and_give_the_eigenvalue_derivative(toy, 
     s = spectrum(sys, solver, left=True)
     M, C, K = sys.M, sys.C, sys.K
     eps = np.finfo(float).eps
+    # the problem's condition numbers, from the companion solve's own (refined) left vectors, so
+    # that the bound below does not depend on the vectors it checks
+    ref = spectrum(sys, left=True)
+    kappa = condition_numbers(sys, ref.eigenvalues, ref.vectors, ref.left)
+    eta = backward_errors(sys, s.eigenvalues, s.vectors)
     for j, lam in enumerate(s.eigenvalues):
         y, x = s.left[:, j], s.vectors[:, j]
         P = lam**2 * M + lam * C + K
-        # A left vector can be no better than the computed lam allows: sigma_min(P(lam)) is at
-        # most the right residual ||P x|| / ||x||, so the bound is that plus rounding of P, times
-        # n for the solve's own rounding (measured ratio to the bracket: <= 8.7 companion, <= 1.9
-        # QZ; QZ's lam on the unbalanced pencil carries eps * cond ~ 1e-6 relative on its most
-        # non-normal modes, and this bound follows it). The unconjugated y^T P is ~1e-4 ||P||,
-        # so the check still separates a left vector from a mere transpose.
-        bound = sys.n * (np.linalg.norm(P @ x) / np.linalg.norm(x) + eps * np.linalg.norm(P))
+        # A left vector can be no better than the computed lam allows: lam is off by at most
+        # delta = eta kappa |lam| (this solver's backward error, the problem's condition number),
+        # and the exact left vector's residual at lam + delta is ~ delta ||P'(lam)||; plus the
+        # rounding of P; x 10 for the first-order estimate. Measured ratio to the bracket <= 0.62
+        # over the three solvers on Haswell, Sandybridge and generic kernels. The right residual
+        # ||P x|| in place of delta ||P'|| misses the non-normality (n times it failed at 47 x
+        # on the generic kernel, QZ mode 26). The unconjugated y^T P exceeds the bound 3e9 to
+        # 5e11 times: the check separates a left vector from a mere transpose.
+        r = int(np.argmin(abs(ref.eigenvalues - lam)))
+        delta = eta[j] * kappa[r] * abs(lam)
+        bound = 10 * (eps * np.linalg.norm(P) + delta * np.linalg.norm(2 * lam * M + C))
         assert np.linalg.norm(y.conj() @ P) <= bound, j
     # M, C and K all carry friction terms (rows of L1); each is linear in mu, so the
     # difference quotient is exact up to rounding
@@ -289,7 +298,6 @@ def test_left_vectors_solve_the_adjoint_and_give_the_eigenvalue_derivative(toy, 
     dM, dC, dK = ((a - b) / (2 * h) for a, b in ((Mp, Mm), (Cp, Cm), (Kp, Km)))
     # the reference difference uses the companion solve for both solvers: QZ's eigenvalue noise
     # divided by 2h would swamp it
-    ref = spectrum(sys, left=True)
     err = backward_errors(sys, ref.eigenvalues, ref.vectors) * condition_numbers(sys, ref.eigenvalues, ref.vectors, ref.left)
     lam_p = spectrum(brake.system.at(brake.system.point(mu + h, omega))).eigenvalues
     lam_m = spectrum(brake.system.at(brake.system.point(mu - h, omega))).eigenvalues

@@ -172,7 +172,6 @@ def test_hub_flexibility_is_recovered(tmp_path, paper_model):
     value, se = w.parameters["rotational_stiffness"]
     assert abs(value - k_phi) <= 3 * se  # within three stated standard errors
     assert w.shrink > 0.7
-    assert r.info["seconds_total"] < 10.0  # disc-only diagnosis: ~2 s on the 2-core machine
     kind = next(g for g in r.where["before"] if g["grouping"] == "kind")
     top = kind["sensitivity"][0]
     # the residual of the paired rows lies along the hub signature; 0.9: the noise (0.2 %) is ~1/20 of it
@@ -306,9 +305,7 @@ def test_squeal_rows_from_an_elastic_hub_are_diagnosed_as_hub_flexibility(tmp_pa
     assert err <= 3 * r.winner.x_stderr + 0.1, (value, se, r.winner.x_stderr)
     assert r.winner.shrink > 0.5
     assert r.squeal["after"]["total"]["matched"] >= r.squeal["before"]["total"]["matched"]
-    # ~30 s alone on the loaded 2-core machine (24 re-coupled variants at 0.6 s, ~60 projected solves),
-    # ~15 s after the pad test has built the same variants on the shared model
-    assert r.info["seconds_total"] < 60.0
+    # speed is measured by `squeal bench gap`, not by a timed unit test
 
 
 def test_base_model_squeal_rows_say_none(tmp_path, coarse_model):

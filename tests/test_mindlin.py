@@ -33,8 +33,9 @@ import scipy.special as sp
 from squeal import AnnularPlate, InnerEdge, ParameterError
 from squeal.core.coupling import couple, disc_pairing
 from squeal.disc import InPlaneDisc, InPlaneEdge, MindlinPlate
-from squeal.core.eigen import solve_pencil, spectrum
+from squeal.core.eigen import spectrum
 
+from bounds import assert_closed_under_conjugation
 from toy import toy_stationary
 
 # The paper's disc (section 6).
@@ -155,19 +156,24 @@ def test_against_exact_mindlin_determinant(case):
     opts = MINDLIN_CASES[case]
     edge = InnerEdge(opts.get("kw", math.inf), opts.get("kphi", math.inf))
     plate = MindlinPlate(A, B, opts.get("h", H), E, NU, RHO, edge=edge, rotary_inertia=opts.get("rotary", True))
-    worst = 0.0
+    worst = floor = 0.0
     for n in range(10):
         omega, _, _ = plate.family(n, 2)
+        # what the default order 8 can be trusted to, measured: its spread against orders 10-16,
+        # rounding of the shift-inverted solve (which grows with a soft edge spring, ~1e-9 for
+        # k_w = 1e8) plus, at h/b = 0.01, the shear boundary layers' discretisation error
+        floor = max(floor, *(np.max(np.abs(omega / plate.family(n, 2, order=p)[0] - 1)) for p in (10, 12, 14, 16)))
         for k in range(2):
             # the exact determinant must change sign within 1e-7 of the spectral-element value
             root = exact_root(mindlin_exact_matrix, omega[k], n=n, **opts)
             assert root is not None, f"no exact root near (k, l) = ({k}, {n})"
             worst = max(worst, abs(omega[k] / root - 1))
-    # both are exact solutions of the same equations; at h/b = 0.09 the spectral elements are
-    # converged to ~1e-11 (test_radial_convergence): 1e-9 leaves room for rounding only. At
-    # h/b = 0.01 the shear boundary layers leave ~1e-8 (measured 6.4e-9; the modes' own error
-    # estimate says 8e-9): 2e-8
-    assert worst < (2e-8 if case == "thin" else 1e-9)
+    # both are exact solutions of the same equations, so they agree to order 8's own error. The
+    # spread is a sample of it (x 2). Measured worst / floor <= 0.36 over the cases, Haswell,
+    # Sandybridge and generic kernels; floor 1.8e-10..3.8e-10, 2.0e-9..2.8e-9 (elastic_soft),
+    # 2.0e-8..2.6e-8 (thin). Fixed bounds of 1e-9 (2e-8 thin) were reached at 8.6e-10 for
+    # elastic_soft on Sandybridge kernels (3.6e-10 on Haswell).
+    assert worst < 2 * floor, (worst, floor)
 
 
 def test_shear_factor_is_used_as_given():
@@ -332,7 +338,7 @@ def test_tangential_sign_matches_kirchhoff_kinematics():
 
 
 # --------------------------------------------------------------------------- coupling
-def _coupling_checks(disc, closure=1e-9):
+def _coupling_checks(disc):
     st = toy_stationary()
     brake = couple(st, disc, damping=np.zeros((st.n, st.n)))
     for omega in (0.0, 60.0, -30.0):
@@ -341,23 +347,22 @@ def _coupling_checks(disc, closure=1e-9):
         assert np.all(s.sigma <= 1e-9 * np.abs(s.eigenvalues))
         assert len(s) == brake.n
     cplx = couple(st, disc, damping=1e-5 * st.stiffness_matrix().toarray(), real=False)
-    lam, _, _ = solve_pencil(cplx.system.at(cplx.system.point(0.7, 6.2)))
-    # complex form: each lambda has its conjugate, to QZ accuracy (see the callers)
-    for x in lam:
-        assert np.min(np.abs(lam - np.conj(x))) < closure * abs(x)
+    # complex form: each lambda has its conjugate, to QZ accuracy (eta kappa; see the callers)
+    assert_closed_under_conjugation(cplx.system.at(cplx.system.point(0.7, 6.2)))
 
 
 def test_mindlin_in_coupling():
-    # 1e-9: QZ accuracy for well-separated eigenvalues (as in test_coupling.py)
+    # closure measured 3.0e-10 relative, 0.62 of the eta kappa bound (QZ's eta up to 7.8e-10)
     _coupling_checks(paper_mindlin().modes(range(1), 4))
 
 
 def test_inplane_in_coupling():
     # in-plane modes couple to the pads mostly through friction (u_theta), the normal (Poisson)
-    # displacement being small; near-coalescing pairs then make QZ's error grow beyond the
-    # 1e-9 of well-separated eigenvalues: measured 1.3e-9 (the real form, with real matrices,
-    # is closed exactly); 1e-8
-    _coupling_checks(InPlaneDisc(A, B, H, E, NU, RHO).modes(range(1), 3), closure=1e-8)
+    # displacement being small; near-coalescing pairs then make QZ's error grow beyond that of
+    # well-separated eigenvalues: measured 1.33e-9 relative (a fixed 1e-8 was set from it), 0.98
+    # of the eta kappa bound, which follows it (QZ's eta up to 3.3e-8, eta kappa up to 2.9e-7).
+    # The real form, with real matrices, is closed exactly.
+    _coupling_checks(InPlaneDisc(A, B, H, E, NU, RHO).modes(range(1), 3))
 
 
 # --------------------------------------------------------------------------- in-plane disc

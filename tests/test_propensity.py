@@ -272,15 +272,19 @@ def test_dask_missing_is_one_line_with_the_install_hint(monkeypatch):
     ('[propensity]\nsampling = "lhs"\n', r"\[propensity\] sampling = 'lhs' is not one of"),
     ('[propensity]\nbands_hz = [[2000, 1000]]\n', r"\[propensity.bands_hz\[0\]\]"),
 ])
-def test_config_errors_name_the_key(tmp_path, capsys, table, key):
+def test_config_errors_name_the_key(tmp_path, capsys, table, key, monkeypatch):
     path = tmp_path / "bad.toml"
     path.write_text(table)
-    t0 = time.perf_counter()
+    import squeal.model.build as model_build
+
+    def no_build(*a, **k):  # refused before any model is built
+        raise AssertionError("the configuration error should have come before the model build")
+
+    monkeypatch.setattr(model_build, "build_model", no_build)
     assert main(["propensity", str(path), "--samples", "8", "--out", str(tmp_path / "o.jsonl")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("squeal: error: ") and "bad.toml" in err
     assert __import__("re").search(key, err), err
-    assert time.perf_counter() - t0 < 5  # refused before any model is built
     with pytest.raises(ConfigError):
         from squeal.studies.propensity import spec_from_config
 

@@ -46,6 +46,8 @@ from squeal.stationary.reduction import (
     low_rank_factor,
 )
 
+from bounds import definite_residual_bounds
+
 BAND_TOP = 10e3
 
 
@@ -591,6 +593,12 @@ def test_two_blocks_reduced_stiffness_is_k0_plus_separate_terms(blocks, blocks_r
     assert np.array_equal(T[blocks_reduced.boundary], np.eye(nb, r.n))
 
 
+def _eigh_with_residual_bound(K, M):
+    """Eigenvalues of the definite pencil (K, M) and their residual bounds (bounds.py)."""
+    lam, X = scipy.linalg.eigh(K, M)
+    return lam, definite_residual_bounds(K, M, lam, X)
+
+
 def test_coordinate_change_is_a_congruence(blocks_coarse):
     """(e) x = P x' is invertible: (P^T K P, P^T M P) has the eigenvalues of (K, M); G^T P = [0, I]."""
     model = blocks_coarse
@@ -599,9 +607,14 @@ def test_coordinate_change_is_a_congruence(blocks_coarse):
     n = model.n
     assert P.shape == (n, n)
     K, M = model.stiffness_matrix(), model.mass
-    lam = scipy.linalg.eigh(K.toarray(), M.toarray(), eigvals_only=True)
-    lam_p = scipy.linalg.eigh((P.T @ K @ P).toarray(), (P.T @ M @ P).toarray(), eigvals_only=True)
-    assert np.max(np.abs(lam_p - lam) / lam) < 1e-9
+    lam, b = _eigh_with_residual_bound(K.toarray(), M.toarray())
+    lam_p, b_p = _eigh_with_residual_bound((P.T @ K @ P).toarray(), (P.T @ M @ P).toarray())
+    # Each computed eigenvalue has an exact one within its residual bound b (computed here), so
+    # the two differ by at most b + b_p; x 4 for the rounding of the residual itself, which is
+    # of the size of b here. Measured |lam_p - lam| <= 0.46 (b + b_p), <= 8e-11 lam (Haswell,
+    # Sandybridge); a fixed 1e-9 lam (eigenvalues only) was reached at 9.7e-10 on Haswell.
+    # b + b_p <= 2.6e-9 lam: a P that is not a congruence moves the eigenvalues by O(lam).
+    assert np.all(np.abs(lam_p - lam) <= 4 * (b + b_p))
     # P is the identity on the kept DOFs and the pivots are the only rows with more entries
     rest = np.setdiff1d(np.arange(n), res.pivots)
     assert abs(P[rest][:, : rest.size] - sps.identity(rest.size)).max() == 0 and P[rest][:, rest.size :].nnz == 0

@@ -7,6 +7,8 @@ import scipy.sparse.linalg as sla
 from squeal.errors import ParameterError
 from squeal.stationary import solid
 
+from bounds import definite_residual_bounds
+
 
 def distorted_block(n=3, amplitude=0.12, seed=0):
     """A unit cube of n^3 hexahedra with the interior nodes moved randomly (elements stay valid)."""
@@ -88,9 +90,16 @@ def test_euler_bernoulli_cantilever_within_two_percent():
         Ke, Me = solid.element_matrices(nodes[conn], solid.isotropic(E, nu), rho, kind)
         K = solid.assemble(conn, Ke, len(nodes))[free][:, free]
         M = solid.assemble(conn, Me, len(nodes))[free][:, free]
-        w = sla.eigsh(K.tocsc(), 6, M.tocsc(), sigma=0, return_eigenvectors=False)
-        f = np.sort(np.sqrt(w)) / (2 * np.pi)
-        np.testing.assert_allclose(f[0::2], f[1::2], rtol=1e-8)  # square section: pairs
+        w, X = sla.eigsh(K.tocsc(), 6, M.tocsc(), sigma=0)
+        order = np.argsort(w)
+        w, X = w[order], X[:, order]
+        f = np.sqrt(w) / (2 * np.pi)
+        # square section: pairs, equal up to the eigensolve's error, which the residuals bound
+        # (an exact eigenvalue within b of each: ARPACK's converged residual, b ~ 3e-8 w, far
+        # above rounding). Measured pair difference <= 0.05 (b_i + b_j), 1.5e-9 relative in f,
+        # which a fixed rtol 1e-8 had been set from (ARPACK's start vector is random).
+        b = definite_residual_bounds(K, M, w, X)
+        assert np.all(np.abs(w[0::2] - w[1::2]) <= b[0::2] + b[1::2]), (w, b)
         found[kind] = f[0::2]
     np.testing.assert_allclose(found["hex8i"], f_eb, rtol=0.02)
     assert np.all(found["hex8"] > 1.10 * f_eb)
