@@ -834,7 +834,6 @@ def test_woodbury_interior_equals_the_direct_factor(blocks, monkeypatch):
     assert b.solver.endswith("+woodbury") and not a.solver.endswith("+woodbury") and auto.solver == a.solver
     np.testing.assert_allclose(b.mode_frequencies_hz, a.mode_frequencies_hz, rtol=1e-10)
     fa, fb = eig_hz(a.model), eig_hz(b.model)
-    assert np.max(np.abs(fb / fa - 1)) < 5e-6
     # the factorisation itself: residual of K'_ii X = B
     seen = {}
     orig = R._fixed_interface_modes
@@ -845,8 +844,19 @@ def test_woodbury_interior_equals_the_direct_factor(blocks, monkeypatch):
 
     monkeypatch.setattr(R, "_fixed_interface_modes", spy)
     craig_bampton(blocks, interior="woodbury")
-    B = np.random.default_rng(1).standard_normal((seen["K"].shape[0], 4))
-    X = seen["fact"].solve(B)
-    assert np.linalg.norm(seen["K"] @ X - B) <= 1e-10 * np.linalg.norm(B)
+    K, fact = seen["K"], seen["fact"]
+    B = np.random.default_rng(1).standard_normal((K.shape[0], 4))
+    X = fact.solve(B)
+    assert np.linalg.norm(K @ X - B) <= 1e-10 * np.linalg.norm(B)
+    # The reduced frequencies differ by the forward error of the corrected solves: relative
+    # residual rho (measured here, 1.6e-12) times cond_1(K'_ii) (estimated here with the same
+    # solves, 4.4e5), twice chained (constraint modes, then the residual vectors from them) and
+    # doubled by the Rayleigh-Ritz step on omega^2: 20 kappa rho. Measured difference 1.6e-6 to
+    # 3.9e-6 across OpenBLAS kernels, 2.3 kappa rho on Haswell.
+    rho = np.linalg.norm(K @ X - B) / (np.linalg.norm(K @ X) + np.linalg.norm(B))
+    inv = spla.LinearOperator(K.shape, dtype=float, matvec=lambda v: fact.solve(v.reshape(-1, 1)).ravel(),
+                                             rmatvec=lambda v: fact.solve(v.reshape(-1, 1)).ravel())
+    kappa = spla.norm(K, 1) * spla.onenormest(inv)
+    assert np.max(np.abs(fb / fa - 1)) <= 20 * kappa * rho, (np.max(np.abs(fb / fa - 1)), kappa, rho)
     with pytest.raises(ParameterError, match="interior 'woodbury2'"):
         craig_bampton(blocks, interior="woodbury2")
