@@ -855,7 +855,7 @@ def test_woodbury_interior_equals_the_direct_factor(blocks, monkeypatch):
     # 3.9e-6 across OpenBLAS kernels, 2.3 kappa rho on Haswell.
     rho = np.linalg.norm(K @ X - B) / (np.linalg.norm(K @ X) + np.linalg.norm(B))
     inv = spla.LinearOperator(K.shape, dtype=float, matvec=lambda v: fact.solve(v.reshape(-1, 1)).ravel(),
-                                             rmatvec=lambda v: fact.solve(v.reshape(-1, 1)).ravel())
+                                rmatvec=lambda v: fact.solve(v.reshape(-1, 1)).ravel())
     kappa = spla.norm(K, 1) * spla.onenormest(inv)
     assert np.max(np.abs(fb / fa - 1)) <= 20 * kappa * rho, (np.max(np.abs(fb / fa - 1)), kappa, rho)
     with pytest.raises(ParameterError, match="interior 'woodbury2'"):
