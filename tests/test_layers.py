@@ -23,7 +23,7 @@ LAYERS = (
     ("model", ("squeal.model",)),
     ("studies", ("squeal.studies",)),
     ("outside", ("fmu", "transient")),  # the FMU and the time-domain verifier, on top of the library
-    ("top", ("squeal.bench", "squeal.cli")),
+    ("top", ("squeal.bench", "squeal.cli", "squeal.__main__")),  # __main__: `python -m squeal` runs the CLI
 )
 
 

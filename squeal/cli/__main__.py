@@ -1,0 +1,7 @@
+"""``python -m squeal.cli``: the ``squeal`` command."""
+
+import sys
+
+from . import main
+
+sys.exit(main())

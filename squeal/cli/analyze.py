@@ -1,0 +1,80 @@
+"""``squeal analyze``: complex eigenvalue analysis of the brake at every configured operating point, against Table IV.
+
+:func:`add_parser` declares the arguments; :func:`run` does the work and the report.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import common
+from .common import load, progress_lines
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("analyze", help="complex eigenvalue analysis of the brake: unstable modes, noise index, plots",
+                       parents=[common.config("TOML configuration (default: reference brake, paper's disc and conditions)"),
+                                common.out("folder for the plots and the JSON result (default squeal-out)"),
+                                common.json_out("JSON result (default OUT/analysis.json)"), common.quiet()])
+    p.add_argument("--solver", choices=("full", "projected"), help="override [analysis] solver")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from pathlib import Path
+
+    from ..model.build import build_model, solve_point
+    from ..paper import table4_bands
+    from ..studies.analyze import compare_table4
+    from ..io import OutputSet, check_output, write_json
+    from ..plots import plot_noise_index
+
+    cfg = load(args)
+    if args.solver:
+        cfg["analysis"]["solver"] = args.solver
+    outdir = Path(args.out)
+    json_path = Path(args.json) if args.json else outdir / "analysis.json"
+    check_output(json_path, "--json" if args.json else "--out")
+    check_output(outdir / "noise_index.png", "--out")
+    a = cfg["analysis"]
+    say = progress_lines(args.quiet)
+    model = build_model(cfg, progress=say)
+    info = model.info
+    print(f"stationary DOFs {info['stationary_dofs']}"
+          + (f", reduced {info['reduced_dofs']} ({info['fixed_interface_modes']} fixed-interface modes)" if "reduced_dofs" in info else "")
+          + (f", contact nodes {info['contact_nodes_active']}/{info['contact_nodes_total']}" if "contact_nodes_total" in info else "")
+          + f", disc modes {info['disc_modes']}, coupled DOFs {info['coupled_dofs']}"
+          + (f", projected {info['projected_dofs']}" if "projected_dofs" in info else ""))
+    band = tuple(a["band_hz"])
+    results = []
+    for omega in a["disc_speeds"]:
+        for mu in a["friction_coefficient"]:
+            say(f"eigen solve mu = {mu:g}, Omega = {omega:g} rad/s")
+            results.append(solve_point(model, model.point(mu, omega), band))
+    out = {"config": cfg.get("_path", "built-in default"), "model": info, "band_hz": list(band), "operating_points": []}
+    for r in results:
+        s, p = r.spectrum, r.spectrum.point
+        u = s.unstable()
+        print(f"\nmu = {p.mu:g}, Omega = {p.omega:g} rad/s: {len(s)} modes in {band[0]:g}-{band[1]:g} Hz, {u.size} unstable")
+        if u.size:
+            print(f"{'frequency_hz':>12} {'sigma_per_s':>12} {'noise_index':>12}  {'dominant':<20} nodal diameters (share of disc energy)")
+        for i in u:
+            part = r.participation[i]
+            nd = ", ".join(f"{l} ({sh:.2f})" for l, sh in part.nodal_diameters[:2])
+            print(f"{s.frequency_hz[i]:>12.1f} {s.sigma[i]:>12.4g} {s.noise_index[i]:>12.4g}  {part.dominant:<20} {nd}")
+        d = r.to_dict()
+        d["table4"] = compare_table4(s.frequency_hz[u])
+        out["operating_points"].append(d)
+    print("\nTable IV (experimental squeal, paper) + 200 Hz against the predicted unstable frequencies:")
+    for r, d in zip(results, out["operating_points"]):
+        hits = sum(b["hit"] for b in d["table4"])
+        line = "; ".join(
+            f"{b['target_low_hz']:.0f}-{b['target_high_hz']:.0f} Hz: {'hit' if b['hit'] else 'miss'}"
+            + (f" ({b['nearest_unstable_hz']:.0f})" if np.isfinite(b["nearest_unstable_hz"]) else "")
+            for b in d["table4"])
+        print(f"  Omega = {r.spectrum.point.omega:g}, mu = {r.spectrum.point.mu:g}: {hits}/4 bands hit. {line}")
+    with OutputSet():
+        plot_noise_index(results, outdir / "noise_index.png", bands=table4_bands(), title="Predicted unstable modes")
+        write_json(json_path, out)
+    print(f"wrote {json_path} and {outdir / 'noise_index.png'}")
+    return 0

@@ -1,0 +1,89 @@
+"""``squeal propensity``: squeal probability per band under parameter scatter (Monte Carlo, Sobol' indices).
+
+:func:`add_parser` declares the arguments; :func:`run` does the work and the report.
+"""
+
+from __future__ import annotations
+
+from ..errors import SquealError
+from . import common
+from .common import load, progress_lines
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("propensity", help="squeal probability per band under parameter scatter (Monte Carlo, Sobol' indices)",
+                       parents=[common.config("TOML configuration with a [propensity] section (default: built-in example)")])
+    p.add_argument("--samples", type=int, required=True, metavar="N", help="evaluations (the Saltelli design may use fewer)")
+    p.add_argument("--seed", type=int, help="seed of the design (default [propensity] seed)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="run on this Dask scheduler (tcp://host:8786) instead of local cores")
+    p.add_argument("--workers", type=int, help="local processes (default all cores; 1: in this process)")
+    p.add_argument("--out", default="squeal-out/propensity.jsonl", metavar="FILE",
+                   help="samples streamed as JSON lines (default squeal-out/propensity.jsonl); summary FILE.json")
+    p.add_argument("--resume", action="store_true", help="continue FILE: skip the finished samples (same configuration and seed)")
+    p.add_argument("--plots", metavar="DIR", help="write PNG figures to DIR")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    import hashlib
+    import json
+    from pathlib import Path
+
+    from ..model.build import build_model
+    from ..io import OutputSet, check_output
+    from ..progress import Progress
+    from ..studies.propensity import (DaskExecutor, LocalExecutor, SerialExecutor, brake_evaluator, design, read_stream,
+                             run_propensity, spec_from_config)
+
+    cfg = load(args)
+    spec = spec_from_config(cfg)  # everything is checked before the (long) model build
+    seed = cfg["propensity"]["seed"] if args.seed is None else args.seed
+    if seed < 0:
+        raise SquealError(f"--seed must be >= 0 but found {seed}")
+    des = design(spec, args.samples, seed)
+    model_cfg = {k: v for k, v in cfg.items() if not k.startswith("_") and k != "propensity"}
+    fingerprint = hashlib.sha256(json.dumps(model_cfg, sort_keys=True, default=str).encode()).hexdigest()[:16]
+    out = Path(args.out)
+    check_output(out, "--out")
+    check_output(out.with_suffix(".json"), "--out")
+    if args.plots:
+        check_output(args.plots, "--plots", folder=True)
+    if out.exists() and not args.resume:
+        raise SquealError(f"{out} exists; continue it with --resume or remove it")
+    if args.resume and out.exists():
+        read_stream(out, spec.fingerprint(args.samples, seed, fingerprint))
+    if args.scheduler:
+        executor = DaskExecutor(args.scheduler)
+    elif args.workers is not None and args.workers < 1:
+        raise SquealError(f"--workers must be >= 1 but found {args.workers}")
+    else:
+        executor = SerialExecutor() if args.workers == 1 else LocalExecutor(args.workers)
+    say = progress_lines(args.quiet)
+    try:
+        model = build_model(cfg, projected=True, progress=say)
+        say("damping terms")
+        evaluator = brake_evaluator(model, cfg)
+        say(f"{des.n_rows} samples of {len(spec.inputs)} inputs ({des.kind}) on {executor.name}")
+        bar = Progress(des.n_rows, "propensity")
+        res = run_propensity(evaluator, spec, args.samples, seed=seed, executor=executor, out=out, resume=args.resume,
+                             progress=bar, model_fingerprint=fingerprint)
+        bar.close()
+    finally:
+        executor.close()
+    print(f"mu {evaluator.mu:g} and Omega {evaluator.omega:g} rad/s unless sampled; modes in "
+          f"{spec.report_band_hz[0]:g}-{spec.report_band_hz[1]:g} Hz")
+    print(res.summary())
+    summary = out.with_suffix(".json")
+    written = [str(out), str(summary)]
+    with OutputSet():
+        res.write_json(summary)
+        if args.plots and res.complete:
+            written += [str(p) for p in res.plot(args.plots)]
+    print(f"wrote {', '.join(written)}")
+    if not res.complete:
+        f = res.failures[0]
+        raise SquealError(f"{len(res.failures)} of {res.design.n_rows} samples failed (first: sample {f['index']}, "
+                          f"{f['error']}); no probabilities reported; {out} holds the finished samples: fix the "
+                          f"cause and continue with --resume")
+    return 0

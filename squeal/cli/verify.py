@@ -1,0 +1,56 @@
+"""``squeal verify``: time integration (Eq. 24 and the disc-frame equations) of the predicted unstable modes.
+
+:func:`add_parser` declares the arguments; :func:`run` does the work and the report.
+"""
+
+from __future__ import annotations
+
+from . import common
+from .common import load, progress_lines
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("verify", help="time integration (Eq. 24 and the disc-frame equations) of the predicted unstable modes",
+                       parents=[common.config(), common.out(), common.quiet(None)])
+    p.add_argument("--top", type=int, default=3, help="unstable modes to verify, by noise index (default 3)")
+    p.add_argument("--threshold", type=float, default=0.0, help="noise-index threshold (default 0)")
+    p.add_argument("--disc-cycles", type=float, default=10.0,
+                   help="periods of each disc-frame record (default 10; its explicit steps follow the model's top mode)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from pathlib import Path
+
+    from transient import plot_verification, verify
+    from transient.verify import check_arguments
+
+    from ..model.build import build_model
+    from ..io import OutputSet, check_output, write_json
+
+    cfg = load(args)
+    check_arguments(args.top, args.threshold, args.disc_cycles,
+                    names=("--top", "--threshold", "--disc-cycles"))
+    a = cfg["analysis"]
+    out = Path(args.out)
+    for omega in a["disc_speeds"]:
+        for mu in a["friction_coefficient"]:
+            for ext in ("png", "json"):
+                check_output(out / f"verify_mu{mu:g}_omega{omega:g}.{ext}", "--out")
+    say = progress_lines(args.quiet)
+    model = build_model(cfg, projected=False, progress=say)
+    with OutputSet() as outputs:  # every point's figure and JSON, committed together at the end
+        for omega in a["disc_speeds"]:
+            for mu in a["friction_coefficient"]:
+                point = model.point(mu, omega)
+                say(f"time integration of the top {args.top} unstable modes at mu = {mu:g}, Omega = {omega:g} rad/s")
+                res = verify(model.brake, point, top=args.top, noise_index_threshold=args.threshold,
+                             band_hz=tuple(a["band_hz"]), stable="least_damped", disc_frame_cycles=args.disc_cycles)
+                print(res.table())
+                for note in res.notes:
+                    print(f"  note: {note}")
+                stem = f"verify_mu{mu:g}_omega{omega:g}"
+                plot_verification(res, out / f"{stem}.png")
+                write_json(out / f"{stem}.json", res.to_dict())
+    print(f"wrote {', '.join(str(p) for p in outputs.paths)}")
+    return 0
