@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 
 from squeal.model import build as model_build
+from squeal.model.case import Case, as_case
 from squeal.core.damping_terms import brake_damping, spring_metadata
 from squeal.errors import ParameterError
 
@@ -13,14 +14,16 @@ from .build import _model_identifier, build_fmu
 __all__ = ["build_from_config"]
 
 
-def build_from_config(cfg: dict, path, *, n_outputs: int = 20, model_name: str = "SquealBrake", progress=None,
+def build_from_config(cfg: dict | Case, path, *, n_outputs: int = 20, model_name: str = "SquealBrake", progress=None,
                       model=None, fmi_version: int = 2):
     """``squeal fmu build``: model_build.build_model(cfg, projected=True), then :func:`fmu.build.build_fmu` of its projected system.
 
     The disc and stationary damping ratios become parameters (exact, see the module docstring),
-    the band limits come from ``[analysis] band_hz``, the start values of mu and Omega from the
-    first ``friction_coefficient`` and the first ``disc_speeds``. Returns (path, info).
+    the band limits are the Case's ``band_hz`` (``[analysis] band_hz``), the start values of mu and
+    Omega its ``fmu_start`` (the first ``friction_coefficient`` and the first ``disc_speeds``;
+    :class:`squeal.model.case.Case`). *cfg* is a configuration or its Case. Returns (path, info).
     """
+    case = as_case(cfg)
     say = progress or (lambda step: None)
     # refuse bad arguments before the (long) model build
     if isinstance(n_outputs, bool) or not isinstance(n_outputs, int) or not 1 <= n_outputs <= 10000:
@@ -32,18 +35,18 @@ def build_from_config(cfg: dict, path, *, n_outputs: int = 20, model_name: str =
     _model_identifier(model_name)
     t0 = time.perf_counter()
     if model is None:
-        model = model_build.build_model(cfg, projected=True, progress=say)
+        model = model_build.build_model(case, projected=True, progress=say)
     if model.projected is None:
         raise ParameterError("build_from_config: the model has no projected system")
     say("damping terms")
     disc_d, st_d = brake_damping(model.brake, model.brake.disc, model.projected.basis)
     units, descriptions = spring_metadata(model.brake)
-    a = cfg["analysis"]
+    start = case.fmu_start
     say("FMU")
     t1 = time.perf_counter()
-    out = build_fmu(model.projected.system, path, n_outputs=n_outputs, band_hz=tuple(a["band_hz"]),
+    out = build_fmu(model.projected.system, path, n_outputs=n_outputs, band_hz=case.band_hz,
                     disc_damping=disc_d, stationary_damping=st_d, spring_units=units,
-                    spring_descriptions=descriptions, mu=a["friction_coefficient"][0], omega=a["disc_speeds"][0],
+                    spring_descriptions=descriptions, mu=start.mu, omega=start.omega,
                     model_name=model_name, fmi_version=fmi_version)
     info = {**model.info, "seconds_fmu": time.perf_counter() - t1, "seconds_fmu_total": time.perf_counter() - t0}
     return out, info

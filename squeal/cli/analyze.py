@@ -24,6 +24,7 @@ def run(args) -> int:
     from pathlib import Path
 
     from ..model.build import build_model, solve_point
+    from ..model.case import Case
     from ..paper import table4_bands
     from ..studies.analyze import compare_table4
     from ..io import OutputSet, check_output, write_json
@@ -32,25 +33,24 @@ def run(args) -> int:
     cfg = load(args)
     if args.solver:
         cfg["analysis"]["solver"] = args.solver
+    case = Case.from_config(cfg)
     outdir = Path(args.out)
     json_path = Path(args.json) if args.json else outdir / "analysis.json"
     check_output(json_path, "--json" if args.json else "--out")
     check_output(outdir / "noise_index.png", "--out")
-    a = cfg["analysis"]
     say = progress_lines(args.quiet)
-    model = build_model(cfg, progress=say)
+    model = build_model(case, progress=say)
     info = model.info
     print(f"stationary DOFs {info['stationary_dofs']}"
           + (f", reduced {info['reduced_dofs']} ({info['fixed_interface_modes']} fixed-interface modes)" if "reduced_dofs" in info else "")
           + (f", contact nodes {info['contact_nodes_active']}/{info['contact_nodes_total']}" if "contact_nodes_total" in info else "")
           + f", disc modes {info['disc_modes']}, coupled DOFs {info['coupled_dofs']}"
           + (f", projected {info['projected_dofs']}" if "projected_dofs" in info else ""))
-    band = tuple(a["band_hz"])
+    band = case.band_hz
     results = []
-    for omega in a["disc_speeds"]:
-        for mu in a["friction_coefficient"]:
-            say(f"eigen solve mu = {mu:g}, Omega = {omega:g} rad/s")
-            results.append(solve_point(model, model.point(mu, omega), band))
+    for p in case.operating_points:
+        say(f"eigen solve mu = {p.mu:g}, Omega = {p.omega:g} rad/s")
+        results.append(solve_point(model, model.point(p.mu, p.omega), band))
     out = {"config": cfg.get("_path", "built-in default"), "model": info, "band_hz": list(band), "operating_points": []}
     for r in results:
         s, p = r.spectrum, r.spectrum.point

@@ -14,7 +14,7 @@ import sys
 import time
 
 __all__ = ["Parser", "config", "out", "json_out", "quiet", "add_threads_option", "THREADS_HELP", "load",
-           "progress_lines"]
+           "load_case", "progress_lines"]
 
 THREADS_HELP = ("BLAS/OpenMP threads of this process (default: SQUEAL_THREADS, else OPENBLAS/OMP/MKL_NUM_THREADS "
                 "when set, else 1; pool workers get 1 each)")
@@ -71,6 +71,13 @@ def load(args):
     from ..model.config import load_config
 
     return load_config(getattr(args, "config", None))
+
+
+def load_case(args):
+    """The :class:`~squeal.model.case.Case` of the configuration named by ``args.config``."""
+    from ..model.case import Case
+
+    return Case.from_config(load(args))
 
 
 def progress_lines(quiet: bool):

@@ -6,7 +6,7 @@
 from __future__ import annotations
 
 from . import common
-from .common import load, progress_lines
+from .common import load_case, progress_lines
 
 
 def add_parser(sub) -> None:
@@ -29,14 +29,14 @@ def run_build(args) -> int:
     from fmu.export import build_from_config
     from ..io import check_output
 
-    cfg = load(args)
+    case = load_case(args)
     try:
         _model_identifier(args.model_name)  # the FMI modelIdentifier: a C identifier
     except ParameterError as exc:
         raise ParameterError(f"--model-name: {exc}") from None
     check_output(args.output, "-o/--output")
     say = progress_lines(args.quiet)
-    path, info = build_from_config(cfg, args.output, n_outputs=args.outputs, model_name=args.model_name,
+    path, info = build_from_config(case, args.output, n_outputs=args.outputs, model_name=args.model_name,
                                    progress=say, fmi_version=args.fmi)
     dofs = info.get("projected_dofs", "?")
     print(f"wrote {path}: FMI {args.fmi}.0 co-simulation, {dofs} projected DOFs, {args.outputs} ranked modes; "

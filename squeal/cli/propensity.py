@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from ..errors import SquealError
 from . import common
-from .common import load, progress_lines
+from .common import load_case, progress_lines
 
 
 def add_parser(sub) -> None:
@@ -36,7 +36,8 @@ def run(args) -> int:
     from ..studies.propensity import (DaskExecutor, LocalExecutor, SerialExecutor, brake_evaluator, design, read_stream,
                              run_propensity, spec_from_config)
 
-    cfg = load(args)
+    case = load_case(args)
+    cfg = case.config
     spec = spec_from_config(cfg)  # everything is checked before the (long) model build
     seed = cfg["propensity"]["seed"] if args.seed is None else args.seed
     if seed < 0:
@@ -61,9 +62,9 @@ def run(args) -> int:
         executor = SerialExecutor() if args.workers == 1 else LocalExecutor(args.workers)
     say = progress_lines(args.quiet)
     try:
-        model = build_model(cfg, projected=True, progress=say)
+        model = build_model(case, projected=True, progress=say)
         say("damping terms")
-        evaluator = brake_evaluator(model, cfg)
+        evaluator = brake_evaluator(model, case)
         say(f"{des.n_rows} samples of {len(spec.inputs)} inputs ({des.kind}) on {executor.name}")
         bar = Progress(des.n_rows, "propensity")
         res = run_propensity(evaluator, spec, args.samples, seed=seed, executor=executor, out=out, resume=args.resume,

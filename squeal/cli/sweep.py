@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import common
-from .common import load, progress_lines
+from .common import load_case, progress_lines
 
 
 def add_parser(sub) -> None:
@@ -51,7 +51,8 @@ def run(args) -> int:
     from ..progress import Progress
     from ..studies.sweep import sweep
 
-    cfg = load(args)
+    case = load_case(args)
+    cfg = case.config
     values = parse_values(args.values)
     springs = declared_springs(cfg)  # the reference brake's and an imported model's are known before the build
     if springs is not None and args.param not in ("mu", "omega") + springs:
@@ -66,22 +67,21 @@ def run(args) -> int:
     for ext in ("csv", "json", "png"):
         check_output(out / f"{stem}.{ext}", "--out")
     say = progress_lines(args.quiet)
-    model = build_model(cfg, projected=not args.full, progress=say)
+    model = build_model(case, projected=not args.full, progress=say)
     system = model.brake.system if args.full else model.projected.system
     if args.param not in ("mu", "omega"):
         system.point(0.0, 0.0, {args.param: 1.0})  # unknown stiffness: refused with the nearest name
-    a = cfg["analysis"]
-    mu = a["friction_coefficient"][0] if args.mu is None else args.mu
-    omega = a["disc_speeds"][-1] if args.omega is None else args.omega
+    mu = case.nominal.mu if args.mu is None else args.mu
+    omega = case.nominal.omega if args.omega is None else args.omega
     say(f"sweep of {args.param} over {values.size} points")
     bar = Progress(values.size, "sweep")
-    sw = sweep(system, args.param, values, mu=mu, omega=omega, band_hz=tuple(a["band_hz"]), progress=bar)
+    sw = sweep(system, args.param, values, mu=mu, omega=omega, band_hz=case.band_hz, progress=bar)
     bar.close()
     unit = {"mu": "", "omega": "rad/s"}.get(args.param, "N/m")
     with OutputSet():
         sw.write_csv(out / f"{stem}.csv")
         sw.write_json(out / f"{stem}.json")
-        plot_sweep(sw, out / f"{stem}.png", unit=unit, band_hz=tuple(a["band_hz"]))
+        plot_sweep(sw, out / f"{stem}.png", unit=unit, band_hz=case.band_hz)
     unstable = np.nanmax(sw.sigma, axis=1) > 0
     print(f"{sw.eigenvalues.shape[0]} tracked modes, {int(unstable.sum())} unstable somewhere in the sweep")
     for t in np.flatnonzero(unstable):

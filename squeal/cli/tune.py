@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 
 from . import common
-from .common import load, progress_lines
+from .common import load_case, progress_lines
 
 
 def add_parser(sub) -> None:
@@ -31,7 +31,7 @@ def run(args) -> int:
     from ..io import OutputSet, atomic_write, check_output, write_json
     from ..progress import Progress
 
-    cfg = load(args)
+    case = load_case(args)
     if not 1 <= args.samples <= MAX_SAMPLES:
         raise ParameterError(f"--samples must be in [1, {MAX_SAMPLES}] but found {args.samples}")
     if not math.isfinite(args.shift):
@@ -40,19 +40,19 @@ def run(args) -> int:
     for name in ("tuned.json", "tuned_springs.toml"):
         check_output(out / name, "--out")
     say = progress_lines(args.quiet)
-    model = build_model(cfg, projected=True, progress=say)
+    model = build_model(case, projected=True, progress=say)
     values = model.brake.system.spring_values
     defaults = {n: values[n] for n in TABLE3_SPRINGS if n in values and values[n] > 0}
-    mu = cfg["analysis"]["friction_coefficient"][0]
-    omega = min(cfg["analysis"]["disc_speeds"], key=abs)
+    mu, omega = case.tune_point.mu, case.tune_point.omega
+    lo, hi = case.tune_band_hz
     targets = [BandTarget(b["low_hz"] + args.shift, b["high_hz"] + args.shift, f"{b['level_db']:g} dB") for b in table4_bands()]
 
     def fast(springs):
-        s = model.projected.solve(model.point(mu, omega, springs)).band(500, 8000)
+        s = model.projected.solve(model.point(mu, omega, springs)).band(lo, hi)
         return s.frequency_hz[s.unstable_mask()]
 
     def full(springs):
-        s = spectrum(model.brake.system.at(model.point(mu, omega, springs))).band(500, 8000)
+        s = spectrum(model.brake.system.at(model.point(mu, omega, springs))).band(lo, hi)
         return s.frequency_hz[s.unstable_mask()]
 
     say(f"tuning {len(defaults)} stiffnesses over {args.samples} samples (mu = {mu:g}, Omega = {omega:g} rad/s)")

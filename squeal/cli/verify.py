@@ -6,7 +6,7 @@
 from __future__ import annotations
 
 from . import common
-from .common import load, progress_lines
+from .common import load_case, progress_lines
 
 
 def add_parser(sub) -> None:
@@ -28,29 +28,26 @@ def run(args) -> int:
     from ..model.build import build_model
     from ..io import OutputSet, check_output, write_json
 
-    cfg = load(args)
+    case = load_case(args)
     check_arguments(args.top, args.threshold, args.disc_cycles,
                     names=("--top", "--threshold", "--disc-cycles"))
-    a = cfg["analysis"]
     out = Path(args.out)
-    for omega in a["disc_speeds"]:
-        for mu in a["friction_coefficient"]:
-            for ext in ("png", "json"):
-                check_output(out / f"verify_mu{mu:g}_omega{omega:g}.{ext}", "--out")
+    for p in case.operating_points:
+        for ext in ("png", "json"):
+            check_output(out / f"verify_mu{p.mu:g}_omega{p.omega:g}.{ext}", "--out")
     say = progress_lines(args.quiet)
-    model = build_model(cfg, projected=False, progress=say)
+    model = build_model(case, projected=False, progress=say)
     with OutputSet() as outputs:  # every point's figure and JSON, committed together at the end
-        for omega in a["disc_speeds"]:
-            for mu in a["friction_coefficient"]:
-                point = model.point(mu, omega)
-                say(f"time integration of the top {args.top} unstable modes at mu = {mu:g}, Omega = {omega:g} rad/s")
-                res = verify(model.brake, point, top=args.top, noise_index_threshold=args.threshold,
-                             band_hz=tuple(a["band_hz"]), stable="least_damped", disc_frame_cycles=args.disc_cycles)
-                print(res.table())
-                for note in res.notes:
-                    print(f"  note: {note}")
-                stem = f"verify_mu{mu:g}_omega{omega:g}"
-                plot_verification(res, out / f"{stem}.png")
-                write_json(out / f"{stem}.json", res.to_dict())
+        for p in case.operating_points:
+            point = model.point(p.mu, p.omega)
+            say(f"time integration of the top {args.top} unstable modes at mu = {p.mu:g}, Omega = {p.omega:g} rad/s")
+            res = verify(model.brake, point, top=args.top, noise_index_threshold=args.threshold,
+                         band_hz=case.band_hz, stable="least_damped", disc_frame_cycles=args.disc_cycles)
+            print(res.table())
+            for note in res.notes:
+                print(f"  note: {note}")
+            stem = f"verify_mu{p.mu:g}_omega{p.omega:g}"
+            plot_verification(res, out / f"{stem}.png")
+            write_json(out / f"{stem}.json", res.to_dict())
     print(f"wrote {', '.join(str(p) for p in outputs.paths)}")
     return 0

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .case import Case, as_case
 from .config import disc_from_config
 from ..core.coupling import CoupledBrake, couple
 from ..core.eigen import Spectrum, solve_standard, spectrum
@@ -44,12 +45,15 @@ class AnalysisModel:
     partition : EnergyPartition
     info : dict
         Sizes and times of the build steps (s).
+    case : Case or None
+        The configuration and its nominal points the model was built from (None: assembled by hand).
     """
 
     brake: CoupledBrake
     projected: ProjectedSystem | None
     partition: EnergyPartition
     info: dict = field(default_factory=dict)
+    case: Case | None = None
 
     def point(self, mu: float, omega: float, springs=None):
         return self.brake.system.point(mu, omega, springs)
@@ -126,14 +130,16 @@ def _stationary_from_config(cfg: dict):
 _ASSEMBLY_INFO = ("disc_modes", "coupled_dofs", "seconds_assembly", "projected_dofs", "seconds_projection", "seconds_total")
 
 
-def build_model(cfg: dict, *, projected: bool | None = None, progress=None, stationary_from: AnalysisModel | None = None,
+def build_model(cfg: dict | Case, *, projected: bool | None = None, progress=None, stationary_from: AnalysisModel | None = None,
                 disc=None) -> AnalysisModel:
     """Build the :class:`AnalysisModel` described by a validated configuration.
 
     Parameters
     ----------
-    cfg : dict
-        From :func:`squeal.model.config.load_config` (or :func:`~squeal.model.config.default_config`).
+    cfg : dict or Case
+        From :func:`squeal.model.config.load_config` (or :func:`~squeal.model.config.default_config`),
+        or its :class:`~squeal.model.case.Case`: the static contact is solved at
+        ``case.contact_point``, the projection basis enriched at ``case.projection_point``.
     projected : bool, optional
         Build the subspace fast path (default: when ``[analysis] solver = "projected"``).
     progress : callable, optional
@@ -144,10 +150,12 @@ def build_model(cfg: dict, *, projected: bool | None = None, progress=None, stat
     disc : disc modes, optional
         Couple these modes (any object of the disc protocol) instead of the ``[disc]`` section's.
     """
+    case = as_case(cfg)
+    cfg = case.config
     if stationary_from is not None:
         info = {k: v for k, v in stationary_from.info.items() if k not in _ASSEMBLY_INFO}
         # the same stationary model gives the same damping matrix: reuse it
-        return _assemble(cfg, stationary_from.brake.stationary, stationary_from.brake.contact_mask, info, projected,
+        return _assemble(case, stationary_from.brake.stationary, stationary_from.brake.contact_mask, info, projected,
                          progress or (lambda name: None), time.perf_counter(), disc, stationary_from.brake.damping)
     info = {}
     say = progress or (lambda name: None)
@@ -161,8 +169,8 @@ def build_model(cfg: dict, *, projected: bool | None = None, progress=None, stat
         say("static contact")
         t = time.perf_counter()
 
-        contact = static_contact(wrapper, cfg["contact"]["line_pressure_pa"], mu=cfg["analysis"]["friction_coefficient"][0],
-                                 omega=cfg["analysis"]["disc_speeds"][0])
+        at = case.contact_point
+        contact = static_contact(wrapper, cfg["contact"]["line_pressure_pa"], mu=at.mu, omega=at.omega)
         mask = contact.in_contact
         info["contact_nodes_total"] = int(mask.size)
         info["contact_nodes_active"] = int(mask.sum())
@@ -171,7 +179,7 @@ def build_model(cfg: dict, *, projected: bool | None = None, progress=None, stat
         # nodes that lifted off are ordinary DOFs from here on (interior of the reduction)
         full = dataclasses.replace(full, contacts=full.contacts.subset(mask))
         mask = None
-    band_lo, band_hi = cfg["analysis"]["band_hz"]
+    band_lo, band_hi = case.band_hz
     stationary = full
     if not cfg["reduction"]["enabled"]:  # the reduction refuses a part held by nothing; unreduced, check here
         full.check_held(f"{cfg.get('_path', 'configuration')}: [reduction] enabled = false")
@@ -192,12 +200,13 @@ def build_model(cfg: dict, *, projected: bool | None = None, progress=None, stat
         info["fixed_interface_modes"] = red.n_modes
         info["residual_vectors"] = red.n_residual
         info["seconds_reduction"] = time.perf_counter() - t
-    return _assemble(cfg, stationary, mask, info, projected, say, t0, disc)
+    return _assemble(case, stationary, mask, info, projected, say, t0, disc)
 
 
-def _assemble(cfg, stationary, mask, info, projected, say, t0, disc=None, damping=None) -> AnalysisModel:
+def _assemble(case, stationary, mask, info, projected, say, t0, disc=None, damping=None) -> AnalysisModel:
     """Disc modes (from ``[disc]`` unless given), Eq. 24 and (optionally) the projection, on a built stationary model."""
-    band_hi = cfg["analysis"]["band_hz"][1]
+    cfg = case.config
+    band_hi = case.band_hz[1]
     if disc is None:
         say("disc modes")
         disc = disc_from_config(cfg)
@@ -215,12 +224,12 @@ def _assemble(cfg, stationary, mask, info, projected, say, t0, disc=None, dampin
         say("projection basis")
         t = time.perf_counter()
         cut = cfg["analysis"]["projection_cutoff_hz"] or 1.2 * band_hi
-        ref = brake.system.point(cfg["analysis"]["friction_coefficient"][0], cfg["analysis"]["disc_speeds"][-1])
+        ref = brake.system.point(case.projection_point.mu, case.projection_point.omega)
         proj = project_modes(brake.system, cutoff_hz=cut, enrich_at=ref)
         info["projected_dofs"] = proj.basis.shape[1]
         info["seconds_projection"] = time.perf_counter() - t
     info["seconds_total"] = time.perf_counter() - t0
-    return AnalysisModel(brake, proj, EnergyPartition(brake), info)
+    return AnalysisModel(brake, proj, EnergyPartition(brake), info, case)
 
 
 def solve_point(model: AnalysisModel, point, band_hz=(0.0, np.inf), *, solver=solve_standard,

@@ -31,6 +31,7 @@ from ...errors import MeasurementError, ParameterError, nearest
 from ...model.config import plate_from_config
 from ...model.config import default_config
 from ...model import build as model_build
+from ...model.case import Case, as_case
 from ...disc import CombinedModes, InnerEdge
 from ...disc.mindlin import MindlinPlate
 from ...disc.inplane import InPlaneDisc
@@ -243,12 +244,14 @@ class GapModel:
 
     Parameters
     ----------
-    cfg : dict
-        A validated configuration (:func:`squeal.model.config.load_config`).
+    cfg : dict or Case
+        A validated configuration (:func:`squeal.model.config.load_config`) or its
+        :class:`~squeal.model.case.Case` (rows without conditions are taken at its ``observation_point``).
     """
 
-    def __init__(self, cfg: dict):
-        self.cfg = cfg
+    def __init__(self, cfg: dict | Case):
+        self.case = as_case(cfg)
+        self.cfg = cfg = self.case.config
         self.plate = plate_from_config(cfg)
         self._brake = None
         self._contexts: dict = {}
@@ -264,8 +267,8 @@ class GapModel:
 
     @property
     def defaults(self) -> dict:
-        a = self.cfg["analysis"]
-        return {"omega": float(a["disc_speeds"][0]), "mu": float(a["friction_coefficient"][0]),
+        p = self.case.observation_point  # the conditions of a row that names none
+        return {"omega": float(p.omega), "mu": float(p.mu),
                 "pressure": float(self.cfg["contact"]["line_pressure_pa"])}
 
     def observations(self, ms) -> Observations:
@@ -279,7 +282,7 @@ class GapModel:
     def brake(self):
         """The :class:`~squeal.model.build.AnalysisModel` with its projected system (built on first use)."""
         if self._brake is None:
-            self._brake = model_build.build_model(self.cfg, projected=True)
+            self._brake = model_build.build_model(self.case, projected=True)
         return self._brake
 
     def variant(self, disc: tuple = ()):

@@ -53,6 +53,7 @@ from ..sweep import die_with_parent, one_blas_thread_env
 from .spec import FIXED_INPUTS, Design, PropensitySpec, check_support, design
 from ...core.eigen import spectrum
 from ...core.damping_terms import with_damping
+from ...model.case import Case, as_case
 from ...model.config import plate_from_config
 from ...core.damping_terms import brake_damping
 from ...core.eigen import noise_index
@@ -134,21 +135,23 @@ class SystemEvaluator:
         return spectrum(system.at(point), point=point, vectors=False).eigenvalues
 
 
-def brake_evaluator(model, cfg: dict, omega: float | None = None) -> SystemEvaluator:
+def brake_evaluator(model, cfg: dict | Case, omega: float | None = None) -> SystemEvaluator:
     """A :class:`SystemEvaluator` of an :class:`~squeal.model.build.AnalysisModel`'s projected system.
 
-    mu and Omega default to the configuration's first friction coefficient and last disc speed
-    (where the projection basis is enriched); the damping ratios are inputs through the
-    unit-ratio terms projected on the same basis (exact, see :mod:`squeal.core.damping_terms`).
+    mu and Omega default to the Case's ``nominal`` point (:class:`squeal.model.case.Case`: the
+    first friction coefficient and the last disc speed, where the projection basis is enriched);
+    *cfg* is the configuration or its Case. The damping ratios are inputs through the unit-ratio
+    terms projected on the same basis (exact, see :mod:`squeal.core.damping_terms`).
     """
+    case = as_case(cfg)
+    cfg = case.config
     if model.projected is None:
         raise ParameterError("brake_evaluator: the model has no projected system (build_model(cfg, projected=True))")
     d = cfg["disc"]
     disc = plate_from_config(cfg).modes(nodal_circles=d["nodal_circles"], max_nodal_diameters=d["max_nodal_diameters"])
     disc_d, st_d = brake_damping(model.brake, disc, model.projected.basis)
-    a = cfg["analysis"]
-    return SystemEvaluator(model.projected.system, a["friction_coefficient"][0],
-                           a["disc_speeds"][-1] if omega is None else omega, disc_d, st_d)
+    return SystemEvaluator(model.projected.system, case.nominal.mu,
+                           case.nominal.omega if omega is None else omega, disc_d, st_d)
 
 
 def evaluate_sample(evaluator: Callable, index: int, values: dict, report_band_hz, retries: int) -> dict:
