@@ -52,7 +52,7 @@ def test_thin_limit_frequencies_match_kirchhoff(thin):
     checked = 0
     for l in range(-6, 7):
         for k in range(2):
-            s = (solid.l == l) & (solid.kind == "out_of_plane") & (solid.order == k)
+            s = (solid.l == l) & (solid.kind == "out_of_plane") & (solid.k == k)
             p = (plate.l == l) & (plate.k == k)
             assert s.sum() == 1 and p.sum() == 1
             # the bound; measured max 0.25 % ((1,6)), the 3-D solid below Kirchhoff
@@ -69,9 +69,9 @@ def test_thin_limit_normal_displacements_match_kirchhoff(thin):
     Sn, St = solid.surface_displacements(r, th, side)
     Pn, Pt = plate.surface_displacements(r, th, side)
     for i in range(len(solid)):
-        if solid.kind[i] != "out_of_plane" or solid.order[i] > 1:
+        if solid.kind[i] != "out_of_plane" or solid.k[i] > 1:
             continue
-        j = np.flatnonzero((plate.l == solid.l[i]) & (plate.k == solid.order[i]))[0]
+        j = np.flatnonzero((plate.l == solid.l[i]) & (plate.k == solid.k[i]))[0]
         scale = np.abs(Pn[:, j]).max()
         # same mode, normalised by the same physical mass: equal up to the O((h/b)^2) rotary
         # inertia in the solid's norm and the mesh (measured 0.22 % of the peak; tangential 0.25 %)
@@ -139,13 +139,13 @@ def test_plus_minus_l_are_conjugate(default_modes):
     z = np.array([0.006, -0.006, 0.0, 0.04, 0.02])
     th = np.array([0.3, 1.1, -2.0, 0.7, 3.0])
     u = m.displacements(r, z, th)
-    labels = list(zip(m.k, m.l))
-    for i, (k, l) in enumerate(labels):
+    labels = list(zip(m.kind, m.k, m.l))
+    for i, (t, k, l) in enumerate(labels):
         if l > 0:
-            j = labels.index((k, -l))
-            assert m.omega[i] == m.omega[j] and m.kind[i] == m.kind[j]
+            j = labels.index((t, k, -l))
+            assert m.omega[i] == m.omega[j]
             np.testing.assert_allclose(u[:, j], u[:, i].conj(), rtol=0, atol=1e-14 * np.abs(u[:, i]).max())
-    assert len(set(labels)) == len(labels)  # (k, l) unique: the coupling pairs by it
+    assert len(set(labels)) == len(labels)  # (kind, k, l) unique: the coupling pairs by it
 
 
 def test_in_plane_kinds_torsion_matches_closed_form():

@@ -505,7 +505,7 @@ def test_mindlin_within_half_percent_of_axisymmetric_solid():
     worst = {0: 0.0, 1: 0.0}
     for n in range(6):
         for k in range(2):
-            fs = solid.frequency_hz[(solid.l == n) & (solid.kind == "out_of_plane") & (solid.order == k)][0]
+            fs = solid.frequency_hz[(solid.l == n) & (solid.kind == "out_of_plane") & (solid.k == k)][0]
             fm = plate.frequency_hz[(plate.l == n) & (plate.k == k)][0]
             worst[k] = max(worst[k], abs(fm / fs - 1))
     # the 0.5 %: Mindlin's plane-stress bending and single shear factor against 3-D

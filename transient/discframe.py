@@ -72,7 +72,8 @@ class DiscFrame:
     Parameters
     ----------
     stationary : StationaryModel
-    disc : disc modes (``omega``, ``damping_ratio``, ``k``, ``l``, ``surface_displacements``)
+    disc : DiscModes (:class:`squeal.disc.protocol.DiscModes`: ``omega``, ``damping_ratio``, ``kind``, ``k``, ``l``,
+        ``surface_displacements``)
     point : OperatingPoint
         mu, Omega, spring values.
     damping : array (n, n), sparse or None

@@ -43,10 +43,11 @@ def run(args) -> int:
         print(f"{'k':>3} {'l':>4} {'frequency_hz':>14}")
         for k, l, f in zip(modes.k, modes.l, modes.frequency_hz):
             print(f"{k:>3} {l:>4} {f:>14.1f}")
-    else:  # beside the Kirchhoff plate of the same [disc] section, where the label has one
-        ref = plate.modes(nodal_circles=sorted({int(k) for k in modes.k if k < 100}), max_nodal_diameters=d["max_nodal_diameters"])
-        kirchhoff = {(int(k), int(l)): f for k, l, f in zip(ref.k, ref.l, ref.frequency_hz)}
+    else:  # beside the Kirchhoff plate of the same [disc] section, for the out-of-plane modes
         kinds = np.asarray(disc_kinds(modes))
+        oop = sorted({int(k) for k, t in zip(modes.k, kinds) if t == "out_of_plane"})
+        ref = plate.modes(nodal_circles=oop, max_nodal_diameters=d["max_nodal_diameters"])
+        kirchhoff = {(int(k), int(l)): f for k, l, f in zip(ref.k, ref.l, ref.frequency_hz)}
         print(f"{'k':>3} {'l':>4} {'kind':<20} {'frequency_hz':>14} {'kirchhoff_hz':>13} {'shift_%':>8}")
         for k, l, t, f in zip(modes.k, modes.l, kinds, modes.frequency_hz):
             fk = kirchhoff.get((int(k), int(l))) if t == "out_of_plane" else None

@@ -33,7 +33,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sps
 
-from ..errors import ParameterError, nearest
+from ..disc.protocol import MODE_KINDS, check_disc_modes
+from ..errors import ParameterError
 from .parametric import ParametricSystem, Term
 from ..stationary.damping import complex_stiffness_factor, damping_matrix
 
@@ -45,17 +46,12 @@ def _dense(a) -> np.ndarray:
 
 
 #: Short tags of the disc-mode kinds in DOF labels ('' for out-of-plane, the plate's only kind).
-KIND_TAGS = {"out_of_plane": "", "in_plane_radial": "ir", "in_plane_tangential": "it"}
+KIND_TAGS = dict(zip(MODE_KINDS, ("", "ir", "it")))
 
 
 def disc_kinds(disc) -> list[str]:
-    """The kind of each disc mode: the model's ``kind`` array, or all 'out_of_plane'."""
-    kind = getattr(disc, "kind", None)
-    kinds = ["out_of_plane"] * len(disc.k) if kind is None else [str(x) for x in kind]
-    for x in kinds:
-        if x not in KIND_TAGS:
-            raise ParameterError(f"disc mode kind '{x}'{nearest(x, KIND_TAGS)}; valid: {list(KIND_TAGS)}")
-    return kinds
+    """The kind of each disc mode, *disc* checked against :class:`~squeal.disc.protocol.DiscModes`."""
+    return check_disc_modes(disc)
 
 
 def disc_pairing(k: np.ndarray, l: np.ndarray, kind=None) -> np.ndarray:
@@ -118,7 +114,7 @@ class CoupledBrake:
     mu_profile : ndarray
         Relative friction coefficient per active contact (mu_i = mu * profile_i).
     real : bool
-    disc : disc modes
+    disc : DiscModes
         The disc model used (e.g. :class:`~squeal.disc.PlateModes`).
     damping : matrix
         The stationary damping matrix C used (N s/m).
@@ -158,10 +154,11 @@ def couple(
     ----------
     stationary : StationaryModel
         Full or Craig-Bampton-reduced model; its contact nodes must be DOFs of it.
-    disc : disc modes
-        Anything with ``omega`` (rad/s), ``damping_ratio``, ``k``, ``l`` and
-        ``surface_displacements(r, theta, side) -> (normal, tangential)`` (rows: points),
-        e.g. :class:`~squeal.disc.PlateModes`.
+    disc : DiscModes
+        Any disc-mode set of the protocol :class:`~squeal.disc.protocol.DiscModes` (``kind``,
+        ``k``, ``l``, ``omega`` in rad/s, ``damping_ratio``,
+        ``surface_displacements(r, theta, side) -> (normal, tangential)``, rows: points), e.g.
+        :class:`~squeal.disc.PlateModes`; (kind, k, l) unique.
     damping : array_like (n, n) or None
         The stationary damping matrix C (N s/m). ``None``: formed from
         ``stationary.damping`` by :func:`squeal.stationary.damping.damping_matrix`.

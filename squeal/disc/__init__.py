@@ -5,6 +5,8 @@ from .combined import CombinedModes
 from .inplane import InPlaneDisc, InPlaneEdge, InPlaneModes
 from .mindlin import MindlinModes, MindlinPlate
 from .plate import AnnularPlate, InnerEdge, PlateModes
+from .protocol import MODE_KINDS, DiscModes
 
 __all__ = ["AnnularPlate", "InnerEdge", "PlateModes", "MindlinPlate", "MindlinModes", "InPlaneDisc", "InPlaneEdge", "InPlaneModes",
-           "TopHatDisc", "HubSupport", "AxisymmetricModes", "CombinedModes"]
+           "TopHatDisc", "HubSupport", "AxisymmetricModes", "CombinedModes",
+           "DiscModes", "MODE_KINDS"]

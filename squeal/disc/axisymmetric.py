@@ -52,18 +52,14 @@ import scipy.sparse.linalg as spla
 
 from ..checks import in_open_interval, nonnegative, positive
 from ..errors import ParameterError, nearest
+from .protocol import MODE_KINDS
 
-__all__ = ["HubSupport", "TopHatDisc", "AxisymmetricMesh", "AxisymmetricModes", "KINDS", "KIND_K_OFFSET", "solid_3d_frequencies",
+__all__ = ["HubSupport", "TopHatDisc", "AxisymmetricMesh", "AxisymmetricModes", "KINDS", "solid_3d_frequencies",
            "solid_3d_comparison"]
 
-#: Mode kinds, by the largest share of kinetic energy in u_z, u_r or u_theta.
-KINDS = ("out_of_plane", "in_plane_radial", "in_plane_tangential")
-
-#: Offset added to the within-kind order to form k, so that (k, l) is unique in a family (the
-#: coupling pairs +l and -l modes by (k, l)): out-of-plane modes keep k = 0, 1, ... (the
-#: number of nodal circles for plate-like modes), in-plane radial ones are k = 100, 101, ...,
-#: in-plane tangential ones k = 200, 201, ...
-KIND_K_OFFSET = {"out_of_plane": 0, "in_plane_radial": 100, "in_plane_tangential": 200}
+#: Mode kinds, by the largest share of kinetic energy in u_z, u_r or u_theta (the kinds of
+#: :class:`~squeal.disc.protocol.DiscModes`).
+KINDS = MODE_KINDS
 
 _KIND_COMPONENT = {"out_of_plane": 2, "in_plane_radial": 0, "in_plane_tangential": 1}
 _GX, _GW = np.polynomial.legendre.leggauss(4)
@@ -294,7 +290,7 @@ class TopHatDisc:
             max_frequency = positive("max_frequency", max_frequency)
         mesh = self.mesh(element_size) if mesh is None else mesh
         ops = mesh.operators(self)
-        cols = {"l": [], "order": [], "kind": [], "omega": [], "amp": []}
+        cols = {"l": [], "k": [], "kind": [], "omega": [], "amp": []}
         n = 0
         while True:
             if max_nodal_diameters is not None and n > int(max_nodal_diameters):
@@ -313,13 +309,13 @@ class TopHatDisc:
             for j in range(w2.size):
                 for l in ((0,) if n == 0 else (-n, n)):
                     cols["l"].append(l)
-                    cols["order"].append(order[j])
+                    cols["k"].append(order[j])
                     cols["kind"].append(kinds[j])
                     cols["omega"].append(math.sqrt(max(w2[j], 0.0)))
                     cols["amp"].append(X[j])
             n += 1
         amp = np.array(cols["amp"]) if cols["amp"] else np.zeros((0, mesh.n_nodes, 3))
-        return AxisymmetricModes(self, mesh, np.array(cols["l"], dtype=int), np.array(cols["order"], dtype=int),
+        return AxisymmetricModes(self, mesh, np.array(cols["l"], dtype=int), np.array(cols["k"], dtype=int),
                                  np.array(cols["kind"], dtype="<U19"), np.array(cols["omega"], dtype=float), amp)
 
 
@@ -629,14 +625,17 @@ class _Operators:
 class AxisymmetricModes:
     """Mass-normalised complex modes of a :class:`TopHatDisc`, the disc input of the coupling.
 
+    A :class:`~squeal.disc.protocol.DiscModes`; (kind, k, l) is unique, (k, l) alone is not.
+
     Attributes
     ----------
     disc : TopHatDisc
     mesh : AxisymmetricMesh
     l : ndarray of int
         Signed nodal diameters; each family |l| >= 1 appears as -l and +l.
-    order : ndarray of int
-        Order of the mode among the modes of its kind in its family (0 = lowest).
+    k : ndarray of int
+        Order of the mode among the modes of its kind in its family (0 = lowest; for
+        out-of-plane plate-like modes the number of nodal circles).
     kind : ndarray of str
         'out_of_plane', 'in_plane_radial' or 'in_plane_tangential': the largest share of the
         kinetic energy in u_z, u_r or u_theta.
@@ -651,14 +650,14 @@ class AxisymmetricModes:
     disc: TopHatDisc
     mesh: AxisymmetricMesh
     l: np.ndarray
-    order: np.ndarray
+    k: np.ndarray
     kind: np.ndarray
     omega: np.ndarray
     amplitudes: np.ndarray
 
     def __post_init__(self):
         n = len(self.l)
-        for name in ("order", "kind", "omega"):
+        for name in ("k", "kind", "omega"):
             if np.shape(getattr(self, name)) != (n,):
                 raise ParameterError(f"{name}: expected ({n},) but found {np.shape(getattr(self, name))}")
         if np.shape(self.amplitudes) != (n, self.mesh.n_nodes, 3):
@@ -672,11 +671,6 @@ class AxisymmetricModes:
         return len(self.l)
 
     @property
-    def k(self) -> np.ndarray:
-        """Mode index within family and kind plus :data:`KIND_K_OFFSET` (unique (k, l) per family)."""
-        return self.order + np.array([KIND_K_OFFSET[s] for s in self.kind], dtype=int)
-
-    @property
     def frequency_hz(self) -> np.ndarray:
         """Natural frequencies in Hz (display only)."""
         return self.omega / (2.0 * math.pi)
@@ -688,7 +682,7 @@ class AxisymmetricModes:
     def labels(self) -> list[str]:
         """'(k,l)' for out-of-plane modes, '(k,l)R' / '(k,l)T' for in-plane radial / tangential, k the order."""
         tag = {"out_of_plane": "", "in_plane_radial": "R", "in_plane_tangential": "T"}
-        return [f"({o},{l}){tag[s]}" for o, l, s in zip(self.order, self.l, self.kind)]
+        return [f"({k},{l}){tag[s]}" for k, l, s in zip(self.k, self.l, self.kind)]
 
     def displacements(self, r, z, theta) -> np.ndarray:
         """Complex displacement (u_r, u_theta, u_z) of each mode at points: shape (n_points, n_modes, 3)."""
@@ -730,7 +724,7 @@ class AxisymmetricModes:
     def select(self, mask) -> "AxisymmetricModes":
         """The subset of modes where *mask* is true (a boolean array or index array)."""
         idx = np.arange(len(self))[mask]
-        return dataclasses.replace(self, l=self.l[idx], order=self.order[idx], kind=self.kind[idx], omega=self.omega[idx],
+        return dataclasses.replace(self, l=self.l[idx], k=self.k[idx], kind=self.kind[idx], omega=self.omega[idx],
                                    amplitudes=self.amplitudes[idx])
 
 

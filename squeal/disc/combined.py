@@ -1,7 +1,8 @@
 """Several disc-mode sets seen as one: e.g. the plate's out-of-plane modes with the in-plane modes.
 
-The coupling (:func:`squeal.core.coupling.couple`) needs only the mode protocol: ``k``, ``l``,
-``kind``, ``omega`` (rad/s), ``damping_ratio`` and ``surface_displacements``. Modes of different
+The coupling (:func:`squeal.core.coupling.couple`) needs only the mode protocol
+(:class:`~squeal.disc.protocol.DiscModes`: ``kind``, ``k``, ``l``, ``omega`` in rad/s,
+``damping_ratio`` and ``surface_displacements``), and so do the parts. Modes of different
 models are orthogonal by construction when their kinds differ (out-of-plane and in-plane motion
 of a symmetric disc do not couple in the mass), so they can be stacked. Labels stay unique
 because the coupling keys each mode by (kind, k, l).
@@ -15,18 +16,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ParameterError
+from .protocol import DiscModes
 
 __all__ = ["CombinedModes"]
 
 
-def _kind(part) -> np.ndarray:
-    kind = getattr(part, "kind", None)
-    return np.array(["out_of_plane"] * len(part.k) if kind is None else list(kind), dtype=object)
-
-
 @dataclass(frozen=True)
 class CombinedModes:
-    """The modes of *parts* (modes objects with the disc protocol) in order, as one set.
+    """The modes of *parts* (:class:`~squeal.disc.protocol.DiscModes`) in order, as one set (itself one).
 
     Parameters
     ----------
@@ -41,6 +38,9 @@ class CombinedModes:
         parts = tuple(self.parts)
         if not parts:
             raise ParameterError("CombinedModes: expected at least one modes object but found none")
+        for i, p in enumerate(parts):
+            if not isinstance(p, DiscModes):
+                raise ParameterError(f"CombinedModes: part {i} ({type(p).__name__}) is not a disc-mode set (DiscModes)")
         object.__setattr__(self, "parts", parts)
         keys = list(zip(self.kind, self.k.tolist(), self.l.tolist()))
         if len(set(keys)) != len(keys):
@@ -78,7 +78,7 @@ class CombinedModes:
     @property
     def kind(self) -> np.ndarray:
         """'out_of_plane', 'in_plane_radial' or 'in_plane_tangential' per mode."""
-        return np.concatenate([_kind(p) for p in self.parts])
+        return np.concatenate([np.asarray(p.kind, dtype=object) for p in self.parts])
 
     def labels(self) -> list[str]:
         """'(k,l)' for out-of-plane modes, 'kind(k,l)' otherwise."""

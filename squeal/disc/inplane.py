@@ -193,11 +193,15 @@ class InPlaneDisc(Annulus):
 class InPlaneModes(_RadialModesBase):
     """Mass-normalised in-plane modes of an :class:`InPlaneDisc`, usable as the disc of the coupling.
 
+    A :class:`~squeal.disc.protocol.DiscModes`.
+
     Attributes
     ----------
     disc : InPlaneDisc
     mesh : RadialMesh
     k, l : ndarray of int
+        Mode index in the in-plane family of |l| (ascending frequency, radial and tangential
+        modes counted together, so (k, l) is unique) and signed nodal diameters.
     omega : ndarray
         rad/s.
     vectors : ndarray (n_modes, 2, n_nodes)

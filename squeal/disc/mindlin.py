@@ -446,6 +446,8 @@ def _points(r, theta, side):
 class MindlinModes(_RadialModesBase):
     """Mass-normalised modes of a :class:`MindlinPlate`, the disc input of the coupling.
 
+    A :class:`~squeal.disc.protocol.DiscModes`, every mode out of plane.
+
     Attributes
     ----------
     plate : MindlinPlate

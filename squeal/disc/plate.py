@@ -362,6 +362,8 @@ class AnnularPlate(Annulus):
 class PlateModes:
     """Mass-normalised modes of an :class:`AnnularPlate` (Eq. 5-6), the disc input of the coupling.
 
+    A :class:`~squeal.disc.protocol.DiscModes`, every mode out of plane.
+
     Attributes
     ----------
     plate : AnnularPlate
@@ -410,6 +412,11 @@ class PlateModes:
     def damping_ratio(self) -> np.ndarray:
         """Modal damping ratio xi_kl of each mode."""
         return np.full(len(self), self.plate.damping_ratio)
+
+    @property
+    def kind(self) -> np.ndarray:
+        """'out_of_plane' for every mode."""
+        return np.array(["out_of_plane"] * len(self), dtype=object)
 
     @property
     def rigid(self) -> np.ndarray:

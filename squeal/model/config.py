@@ -355,7 +355,7 @@ def disc_from_config(cfg: dict):
         while True:
             modes = disc.modes(max_nodal_diameters=L, modes_per_family=per_family, mesh=mesh)
             oop = np.asarray(modes.kind) == "out_of_plane"
-            found = set(zip(modes.order[oop].tolist(), np.abs(modes.l[oop]).tolist()))
+            found = set(zip(modes.k[oop].tolist(), np.abs(modes.l[oop]).tolist()))
             missing = [(k, n) for k in ks for n in range(L + 1) if (k, n) not in found]
             if not missing:
                 break
@@ -363,7 +363,7 @@ def disc_from_config(cfg: dict):
                 raise ConfigError(f"[disc] the axisymmetric disc has no out-of-plane mode (k, l) = {missing[0]} among the "
                                   f"lowest {per_family} of its family: lower nodal_circles or max_nodal_diameters")
             per_family *= 2  # a family whose lowest modes are mostly in-plane: take more
-        keep = np.isin(modes.order, ks)  # k of each kind (the solid's own k carries a per-kind offset)
+        keep = np.isin(modes.k, ks)  # the orders ks within each kind
         if not d["in_plane_modes"]:
             keep &= np.asarray(modes.kind) == "out_of_plane"
         return modes.select(keep)

@@ -73,7 +73,6 @@ from ...io import atomic_write
 from .measure import Noise, Row, observe, to_csv
 from .ritz import AsymmetricDisc, PointMass, RitzPlate
 from ...disc.axisymmetric import HubSupport, TopHatDisc
-from ...disc.axisymmetric import HubSupport
 from ...model.build import solve_point
 from .friction import rig_brake
 from .friction import squeal_rows
@@ -174,7 +173,7 @@ def _solid_clamped(thickness: float):
 
 def _out_of_plane(m) -> dict:
     """(k, n) -> Hz of the out-of-plane modes (l >= 0) of an axisymmetric-solid result, k = 0 only."""
-    sel = (m.l >= 0) & (m.kind == "out_of_plane") & (m.order == 0)
+    sel = (m.l >= 0) & (m.kind == "out_of_plane") & (m.k == 0)
     return {(0, int(l)): float(f) for l, f in zip(m.l[sel], m.frequency_hz[sel])}
 
 
@@ -242,8 +241,8 @@ def _in_plane(rng, size):
         fs = [m.frequency_hz[i]] * (2 if n > 0 and rng.uniform() < 0.3 else 1)
         for f in fs:
             labelled = rng.uniform() < 0.5
-            extra.append(Row("disc_mode", float(f), int(m.order[i]) if labelled else None, n if labelled else None,
-                             label=f"({int(m.order[i])};{n})" if labelled else ""))
+            extra.append(Row("disc_mode", float(f), int(m.k[i]) if labelled else None, n if labelled else None,
+                             label=f"({int(m.k[i])};{n})" if labelled else ""))
     params = {"count": len(pick), "modes": [f"{m.kind[i]} n={int(m.l[i])} {m.frequency_hz[i]:.0f} Hz" for i in pick]}
     return base, extra, params
 
