@@ -3,10 +3,10 @@
 The dense problems of squeal (a coupled brake of a few hundred DOFs, its companion matrix of
 twice that, Craig-Bampton blocks of a few thousand) are small for a threaded BLAS: threads
 gain little on an idle machine and cost a great deal on a loaded one, where a spinning BLAS
-thread waits for a core that another job holds (issue 14, a loaded 2-core machine: ``squeal
-analyze`` 129 s with the default OpenBLAS threads against 4.6 s with one; ``squeal fmu build``
-195 s against 31 s). Hence :data:`DEFAULT_THREADS` = 1 unless asked otherwise; ``squeal bench
-threads`` measures the ratio on the machine at hand.
+thread waits for a core that another job holds (issue 14: on a loaded 2-core machine ``squeal
+analyze`` and ``squeal fmu build`` ran several times slower with the default OpenBLAS threads
+than with one). Hence :data:`DEFAULT_THREADS` = 1 unless asked otherwise; ``squeal bench
+threads`` measures the ratio on the machine at hand (README, "Performance").
 
 The setting, first found wins:
 

@@ -168,8 +168,8 @@ def bench_stationary(report):
     against the targets: default under 30 s; fine (>= 200,000 DOFs) under 5 minutes and 8 GB. The
     fine mesh is reduced without the dense expansion (``keep_expansion=False``: n_full x n_reduced
     doubles, 2.7 GB). ``solver="auto"`` uses PARDISO for it when pypardiso is installed
-    (``pip install '.[fast]'``), else SuperLU (its minimum-degree factor of the fine interior: 402 M
-    entries, 109 s, 4.5 GB peak); above 50,000 interior DOFs through the Woodbury interior. After
+    (``pip install '.[fast]'``), else SuperLU (slower, with a larger factor of the fine interior);
+    above 50,000 interior DOFs through the Woodbury interior. After
     each timing (not counted in it): the reduced frequencies below 10 kHz against the full model's
     (eigsh, shift-invert with the same back end; the fine one only with PARDISO), target 0.5 %,
     and for the default mesh plain Craig-Bampton beside them.

@@ -273,8 +273,7 @@ def spectrum(system: SecondOrderSystem, solver=solve_standard, *, left: bool = F
     """Solve *system* with *solver* and keep omega > 0 (one of each pair), ascending.
 
     Eigenvalues with |omega| <= tol |lambda| (over-damped or static) are dropped. With
-    ``vectors=False`` only eigenvalues are computed (about 3 x faster; no participation, no
-    tracking).
+    ``vectors=False`` only eigenvalues are computed (faster; no participation, no tracking).
     """
     lam, X, Y = solver(system, left=left, vectors=vectors)
     keep = lam.imag > tol * np.maximum(np.abs(lam), 1e-300)

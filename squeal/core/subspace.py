@@ -62,9 +62,10 @@ def project_modes(system: ParametricSystem, *, cutoff_hz: float | None = None, n
     enrich_at : OperatingPoint, optional
         Add the real and imaginary parts of the complex modes at this operating point (full
         solve, modes up to *enrich_hz*) to the basis. The projected problem then reproduces
-        those modes exactly at that point and stays close nearby: on the default reference
-        brake, real modes to 12 kHz alone give sigma errors of 14 % of the largest |sigma| at
-        another (mu, Omega, stiffness); enriched, 0.1 % (``squeal bench eigen``).
+        those modes exactly at that point and stays close nearby; real modes alone miss the
+        friction-coupled mode shapes and give far larger sigma errors at another (mu, Omega,
+        stiffness). The accuracy away from the enrichment point is measured by ``squeal bench
+        eigen`` (README, "Performance").
     enrich_hz : float, optional
         Highest frequency of the enrichment modes (default: *cutoff_hz*).
     """

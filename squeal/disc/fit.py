@@ -222,7 +222,7 @@ def fit_top_hat(target: dict | None = None, parameters=("ring_inner_radius", "ha
 
 
 def table1_disc() -> TopHatDisc:
-    """A top-hat disc fitted to :data:`TABLE1_FE_HZ` (RMS 0.95 % over l = 0..9 on 3 mm elements).
+    """A top-hat disc fitted to :data:`TABLE1_FE_HZ` (over l = 0..9 on 3 mm elements; its error: README).
 
     Result of :func:`fit_top_hat` over ring inner radius, ring thickness, hat height, hat wall
     thickness and inner radius, flange thickness, E and the hub springs (all three equal),

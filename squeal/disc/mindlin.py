@@ -31,8 +31,8 @@ both edges (where the shear boundary layers sit), at least 8 and more for thin p
 (:meth:`MindlinPlate.default_elements`). High order keeps shear locking small: the Kirchhoff
 constraint ``Psi_r = -W'`` is representable to order p-1, so the locking error decays with the
 order like a power (element size)^(2p) times a factor growing like (element size / h)^2.
-Measured against the exact Mindlin determinant (tests/test_mindlin.py): 1e-11 at h/b = 0.09,
-6e-9 at h/b = 0.01; the modes' error estimate is 8e-9 at h/b = 0.01 and 6e-7 at h/b = 0.002.
+``tests/test_mindlin.py`` checks the frequencies against the exact Mindlin determinant from
+thick to very thin plates (its tolerances state the errors found).
 ``modes`` reports that estimate per mode, the relative change of the frequency from order
 p-2 to p (an upper estimate for the exponentially converging order-p value).
 

@@ -114,14 +114,12 @@ closer to a fluid but leaves the piston and inboard pad rocking on the seal alon
 where the previous model had the fluid's distributed springs). What is lost is the restraint
 of each face's own deformation within a patch. That matters for the two large patches on the
 thin back plates only: with one patch each, the back-plate bending under the piston rim and
-the fingers was free and a few modes between 2 and 8 kHz came out 4-14 % lower than with
-distributed springs. So the piston rim is split into four quadrants about the piston axis and
-each finger into an inner and an outer half (r < or > 107.5 mm). With these, on the previous
-(all-conforming) mesh, the first 50 modes of the coarse brake (to 8 kHz) and the first 40 of
-the default one (to 4.8 kHz) agree with consistently integrated distributed springs of the same
-total stiffness to 0.12 % and 0.14 % on average, at most 0.8 % and 0.6 %; the node-pair springs
-of the previous version (lumped by nodal area, which overrates the tilt stiffness of a patch
-a few elements wide) were stiffer by up to 10 % (coarse) and 4.4 % (default). The seal band,
+the fingers was free and a few modes between 2 and 8 kHz came out several per cent lower than
+with distributed springs. So the piston rim is split into four quadrants about the piston axis
+and each finger into an inner and an outer half (r < or > 107.5 mm). With these the low modes
+agree with consistently integrated distributed springs of the same total stiffness to well
+under 1 % (checked once on an earlier, all-conforming mesh); node-pair springs lumped by nodal
+area overrate the tilt stiffness of a patch a few elements wide. The seal band,
 the pin bores and the abutment ears are compact or small, and splitting them changes nothing
 (checked for the pins: two halves along z or four sectors around them move no frequency).
 
@@ -150,31 +148,31 @@ friction-layer face on z = +-h/2, ``pad_outboard`` (side +1) and ``pad_inboard``
 
 Mesh density
 ------------
-``mesh="coarse"`` (target element size 15 mm, for tests), ``"default"`` (7 mm), ``"fine"`` (2.6 mm, pad grid 10 x 20)
-(2.8 mm, for benchmarks), or a target element size in metres, sets the element size of
+``mesh="coarse"`` (target element size 15 mm, for tests), ``"default"`` (7 mm), ``"fine"`` (2.6 mm,
+pad grid 10 x 20, for benchmarks), or a target element size in metres, sets the element size of
 everything but the pads and back plates; ``pad_divisions`` sets their (r, theta) grid
 (:data:`PAD_DIVISIONS`: coarse (3, 7), default (5, 10), fine and sizes given in metres: from the
 element size). Every thin feature keeps at least one element through its thickness and the
 friction layer exactly one (1 mm: its elements are flat by design; the other pad and
 back-plate elements have aspect ratios below 4).
 
-=========  =========  ====================  ===============================================
-mesh       DOFs       contact nodes         build time (2-core development machine, shared)
-=========  =========  ====================  ===============================================
-coarse         5,910  64 (2 x 4 x 8)        0.3 s
-default       22,596  132 (2 x 6 x 11)      1.3-1.7 s
-fine         208,842  1,512 (2 x 18 x 42)   15-26 s (1.7 GB peak memory)
-=========  =========  ====================  ===============================================
+=========  =========  ====================
+mesh       DOFs       contact nodes
+=========  =========  ====================
+coarse         5,910  64 (2 x 4 x 8)
+default       22,596  132 (2 x 6 x 11)
+fine         217,821  462 (2 x 11 x 21)
+=========  =========  ====================
 
-Against the same brake with its pads on the 7 mm grid of the rest (350 contact nodes per pad),
-the default contact face raises the natural frequencies below 6 kHz by 0.4 % on average (at
-most 2.4 %) and the pad-bending modes between 7 and 10 kHz by 1-4 %. The first ten natural
-frequencies of the default model with the carrier fixed: 168, 385, 490, 635, 659, 685, 818,
-908, 945, 986 Hz.
+(contact nodes: 2 faces x (n_r + 1) x (n_theta + 1)). Build and reduction times and peak
+memory are measured by ``squeal bench stationary`` (README, "Performance").
+
+The default pad grid is coarser than the 7 mm grid of the rest; against pads on that grid it
+stiffens the brake slightly, most in the pad-bending modes above 7 kHz (a few per cent).
 
 Under a line pressure the outboard pad touches the disc mainly along its outer radius (the
 fingers, cantilevered from the bridge, tilt: the familiar calliper opening); the inboard pad,
-pushed by the piston rim, keeps about 70 % contact (:mod:`squeal.stationary.contact`).
+pushed by the piston rim, keeps most of its face in contact (:mod:`squeal.stationary.contact`).
 """
 
 from __future__ import annotations

@@ -22,8 +22,8 @@ reduced matrix non-symmetric but keeps its sparsity pattern.
 For the reference brake (:func:`static_contact`) the load is the line pressure on the piston
 bottom and, reversed, on the bore bottom of the housing; the brake-fluid and guide-pin-z springs
 are set to zero for the static problem (:data:`STATIC_SPRINGS`: the pressure is prescribed, the
-floating calliper slides on its pins), so each pad carries exactly ``p pi R_p^2``. Cost: the
-coarse brake 0.2 s, the default brake ~3 s (3-4 iterations of one sparse LU each).
+floating calliper slides on its pins), so each pad carries exactly ``p pi R_p^2``. Cost: a few
+active-set iterations of one sparse LU each.
 
 Friction-layer moduli from the pressure
 ---------------------------------------

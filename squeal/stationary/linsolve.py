@@ -9,9 +9,9 @@ factorisation is computed once and reused. Back ends, chosen by ``solver=``:
 ``"pardiso"``
     Intel MKL PARDISO through :mod:`pypardiso` (multi-threaded). With ``spd=True`` it uses the
     symmetric positive definite type (mtype 2, Cholesky on the upper triangle), otherwise the real
-    non-symmetric type (mtype 11). Measured here (2 cores, 45,000-DOF 3-D elasticity matrix of
-    linear tetrahedra, 100 right-hand sides, OPENBLAS_NUM_THREADS=1): factor 1.8 s + solve 1.5 s
-    (mtype 2), 3.6 s + 2.0 s (mtype 11), against 36 s + 4.5 s for SuperLU.
+    non-symmetric type (mtype 11). On large 3-D elasticity matrices it factorises much faster
+    than SuperLU (its nested-dissection ordering fills less); the Craig-Bampton times with each
+    back end are measured by ``squeal bench stationary`` (README, "Performance").
 ``"splu"``
     :func:`scipy.sparse.linalg.splu` (SuperLU, COLAMD ordering), always available.
 a callable
@@ -83,7 +83,7 @@ def pardiso_available() -> bool:
 def _pardiso_solver(mtype: int):
     """A fresh PyPardisoSolver (its own PARDISO handle) without pypardiso's library search.
 
-    The search (``ctypes.util.find_library``) runs a subprocess and costs ~0.5 s per solver; the
+    The search (``ctypes.util.find_library``) runs a subprocess for every solver; the
     path found the first time is handed over through pypardiso's ``PYPARDISO_MKL_RT`` variable.
     """
     import pypardiso

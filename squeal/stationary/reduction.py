@@ -41,12 +41,10 @@ DOFs physical boundary DOFs gives thousands of boundary DOFs; instead the bounda
    ``T^T K_j T`` (dense). The reduced model keeps ``K_red(k) = K0_red + sum_j k_j K_j,red`` for
    every term (``K0_red = T^T K0 T``, without the projected springs), which is exact at the
    values used for the reduction and a Galerkin projection (Ritz: frequencies are upper bounds)
-   at other values of a projected spring. Measured, largest change of a frequency below 10 kHz
-   against the model reduced again at the new layer factor (which isolates the projection from
-   the mode truncation): default reference brake (25 kHz cut-off) x2 0.09 %, x0.5 0.07 %,
-   x3 0.17 %, x0.3 0.16 % (35 kHz cut-off: 0.02 %, 0.05 %, 0.02 %, 0.03 %); the two-block test
-   model of ``tests/test_reduction.py``, whose layer is a quarter of the pad's thickness, 60 kHz
-   cut-off: x2 0.77 %, x0.5 0.45 %. Reduce again for a large change of a projected term, or
+   at other values of a projected spring. The projection error grows with the change of the
+   projected value and with the share of the structure the term covers (``tests/test_reduction.py``
+   compares against the model reduced again at the new layer factor, which isolates the
+   projection from the mode truncation). Reduce again for a large change of a projected term, or
    name it in ``physical_springs`` (its DOFs then join the boundary and it is exact).
 
 The reduced model's coordinates are: the physical boundary DOFs (contacts and extra, ascending
@@ -78,50 +76,33 @@ Memory: the constraint modes are solved in column blocks of at most
 ``M_ii Psi_J``, its part of the upper block triangle of ``Psi^T M_ii Psi`` and ``Psi_J^T M_ii
 Phi``: Psi (n_i x n_b) is the only dense interior x boundary array, ``M_ii Psi`` is never formed
 whole, and the transformed sparse matrices are released once their blocks are taken. The
-expansion, when kept, is filled in row blocks (Psi and T, nothing more). Fine reference brake
-(217,821 DOFs, 462 contact nodes: 1,466 boundary coordinates, 216,355 interior DOFs, 99 modes,
-1,565 reduced DOFs), plain Craig-Bampton, PARDISO with 2 MKL threads, expansion not kept, load
-~1.3: reduction 407 s wall (factorise 10, modes 123, of which 89 s are 352 solves, constraint
-modes 260; with the 32 residual vectors, load 1.2: 370 s, modes 115, constraint modes 229), peak RSS
-6.5 GB (the unstreamed code: 7.5 GB after the mode solve, before its Psi and M_ii Psi of
-2.5 GB each). Psi is 2.5 GB; the Cholesky
-factor of K_ii has 151 M entries (the coordinate change fills K_ii to 37 M nonzeros; the
-physical-coordinate interior with the pivots fixed would have 99 M factor entries). A PARDISO
-solve costs 140-250 ms per right-hand side in any block (memory bound; 190 ms on one thread),
-so the ~1,820 solves are ~80 % of the time. Without pypardiso (SuperLU, symmetric mode): factor
-402 M entries in 114 s, reduction 576 s, peak RSS 7.6 GB.
+expansion, when kept, is filled in row blocks (Psi and T, nothing more). On a large mesh the
+sparse triangular solves (one per boundary column, per Krylov vector and per residual vector)
+dominate the time: each reads the whole factor again, so blocks of right-hand sides amortise
+little. Time and peak memory of the fine reference brake are measured by ``squeal bench
+stationary`` (README, "Performance").
 
 Interior factor: above :data:`SPLU_AUTO_LIMIT` interior DOFs ``interior="auto"`` factorises the
 physical interior with the pivots held (no fill from the coordinate change) and applies
-``K'_ii^{-1}`` by a Woodbury correction of rank 2 x pivots (:func:`_woodbury_interior`). Fine
-reference brake, PARDISO, with the residual vectors, load ~1.2: reduction 245 s (factorise +
-correction 14.8, modes 74.0, constraint modes 142.7) against 348-424 s with the direct factor
-of the transformed interior; peak RSS 6.2 GB. The correction's rounding (solve residual ~1e-12)
-moves reduced frequencies by up to 1.2e-4 relative on the fine mesh (5.7e-7 on the two-block
-test model, 8.6e-7 on the default brake): against the full fine model (eigsh, 56 modes below
-10 kHz) the largest error is 0.4299 % either way, the lowest reduced frequency lies 1.7e-5
-below its full value (the Ritz upper bound holds only to that rounding). Below the limit the
-direct factor is kept (the default mesh is unchanged).
+``K'_ii^{-1}`` by a Woodbury correction of rank 2 x pivots (:func:`_woodbury_interior`). The
+physical interior fills far less than the transformed one, so the factorisation is smaller and
+every solve cheaper. The correction's rounding (a solve residual ~1e-12 instead of ~1e-16)
+moves reduced frequencies slightly and can put one a little below its full value (the Ritz
+upper bound then holds only to that rounding; ``squeal bench stationary`` reports both, README
+"Performance"). Below the limit the direct factor is kept (the default mesh is unchanged).
 
 Cut-off: fixed-interface modes up to ``cutoff_hz`` (default 2.5 x ``band_top_hz``, i.e.
 25 kHz for a 10 kHz analysis band) are kept. The block method grows its Krylov space until the
 first Ritz value above the cut-off has converged; ARPACK grows its request until the highest
 mode found passes the cut-off (the 3-D Weyl law N ~ f^3 predicts the next request). Whether 2.5 x
 is enough depends on the structure, and a generalised boundary (fewer constraints than a
-physical one) needs more modes: plain Craig-Bampton's largest error below 10 kHz, 25 / 35 kHz
-cut-off, test bar of ``tests/test_reduction.py`` 0.61 / 0.21 %, two-block test model 3.3 /
-0.35 % (60 kHz: 0.035 %), default reference brake 0.63 / 0.20 %. Hence the default adds
-:data:`RESIDUAL_VECTORS` residual-inertia Ritz vectors (:func:`_residual_inertia_vectors`: the
-interior's static answer to the constraint modes' inertia, the leading term of the truncation
-error; 2 x 32 solves): at 25 kHz the bar is then 0.010 % off, the two blocks 0.13 %, the default
-reference brake 0.34 % (``squeal bench stationary`` measures it).
-
-Measured (2 shared cores, load 3-5 from other jobs, OPENBLAS_NUM_THREADS=1, wall / CPU s, default
-25 kHz cut-off, block eigen solver): default reference brake (22,596 DOFs, 132 contact nodes:
-boundary 396 + 80 g, 94 modes, 570 reduced DOFs) 11.3 / 11.1 with SuperLU (factorise 1.8,
-modes 5.4, constraint modes 3.1), 16-20 s on a busier machine, 19-21 / 14-17 with PARDISO, and
-29 / 27 (SuperLU) or 68-125 s (PARDISO) with ARPACK; the 6 mm mesh (32,454 DOFs) with 150 of
-its contact nodes: 29.6 / 25.2 with SuperLU, 50-58 s with PARDISO.
+physical one) needs more modes: with plain Craig-Bampton at 25 kHz the default reference
+brake misses the 0.5 % target below 10 kHz. Hence the default adds :data:`RESIDUAL_VECTORS`
+residual-inertia Ritz vectors (:func:`_residual_inertia_vectors`: the interior's static answer
+to the constraint modes' inertia, the leading term of the truncation error; 2 x 32 solves),
+which bring it within the target. The accuracy with and without them is measured by ``squeal
+bench stationary`` and ``tests/test_reduction.py`` (README, "Stationary parts"); the time of the
+default and fine reductions by ``squeal bench stationary`` (README, "Performance").
 """
 
 from __future__ import annotations
@@ -160,10 +141,9 @@ DENSE_INTERIOR = 400
 
 #: ``solver="auto"`` factorises interiors up to this size with SuperLU in symmetric mode, larger
 #: ones with PARDISO (when available). A reduction solves ~900 right-hand sides, and for these
-#: matrices SuperLU's solves are faster, its factorisation slower. Measured on the reference
-#: brake (hexahedra, 2 cores, loaded machine, CPU seconds; factor, then ms per right-hand side in
-#: a block of 64): 24,300 interior DOFs SuperLU 0.7 s, 5.3 ms / PARDISO 0.6 s, 11.6 ms;
-#: 42,900: 2.9 s, 13.3 ms / 1.3 s, 20.3 ms; 63,200: 8.6 s, 28.2 ms / 2.1 s, 33.0 ms.
+#: matrices SuperLU's solves are faster, its factorisation slower; its factorisation time grows
+#: faster with size, and on the reference brake's meshes PARDISO's total became the smaller one
+#: between 42,900 and 63,200 interior DOFs (measured once, CPU time), hence the limit.
 SPLU_AUTO_LIMIT = 50_000
 
 #: ``boundary_springs=`` choices of :func:`craig_bampton`.
@@ -628,17 +608,17 @@ def _block_krylov_modes(Kii, Mii, fact, lam_cut, n_modes, block: int = 16, tol: 
     """Block shift-invert Krylov with full M-reorthogonalisation and Rayleigh-Ritz.
 
     The Krylov space of ``K_ii^{-1} M_ii`` is grown *block* vectors at a time, so every
-    factorised solve has *block* right-hand sides: a sparse triangular solve is memory bound and
-    a block of 16 costs little more than one vector (measured, 28,500 interior DOFs: PARDISO
-    113 ms for one right-hand side, 7.4 ms each in a block of 100). After each block the pencil
+    factorised solve has *block* right-hand sides: a sparse triangular solve is memory bound, and
+    on a mid-sized interior a block shares the reads of the factor (on the fine mesh the gain is
+    small: README, "Performance"). After each block the pencil
     is projected on the M-orthonormal basis Q (preallocated, grown by doubling); it stops when
     the Ritz pairs up to and including the first one above the cut-off (or the first
     *n_modes*) have relative residuals ``|K x - theta M x| / |theta M x| <= tol``. Shift-invert at
     0 converges the lowest eigenvalues first, so a converged Ritz value above the cut-off means
     none below it is missing; the highest wanted pair is checked first and the others only once
     it has converged. A residual of 1e-6 puts the eigenvalue within ~1e-12 (it is quadratic in
-    the residual) and costs 15 % fewer solves than 1e-9 (default reference brake: 336 against
-    384 right-hand sides for its 94 modes below 25 kHz).
+    the residual) and needs fewer solves than 1e-9 (about 15 % fewer on the default reference
+    brake).
     """
     ni = Kii.shape[0]
     s = min(block, ni)
@@ -717,9 +697,8 @@ def _symmetric_splu(A):
     """SuperLU in symmetric mode (minimum degree on A^T + A, no pivoting) for the SPD ``K_ii``.
 
     SuperLU's default column ordering (COLAMD) ignores the symmetry: on the interior of the
-    default reference brake (22,120 DOFs, hexahedra, averaged springs) it fills L + U with 26.0 M
-    entries (factor 7.2 s, solves 16.5 ms per right-hand side) against 11.5 M for this ordering
-    (factor 1.9-2.6 s, 7-9 ms per right-hand side).
+    default reference brake it fills L + U with more than twice the entries of this ordering,
+    and the factorisation and every solve cost accordingly more.
     """
     try:
         return spla.splu(sps.csc_matrix(A), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
@@ -886,9 +865,9 @@ def _boundary_sample(n: int, phys: np.ndarray, G_g, p: int, seed: int = 20261214
     coordinates have: the eigenvectors of a spring block with a repeated eigenvalue (the lateral
     piston seal of the reference brake: gap 2e-15) and the pivot DOFs chosen among tied candidates
     are decided by rounding, and so by the BLAS kernel and thread count; a draw made in those
-    coordinates made the residual vectors, and with them the reduced model, depend on it (default
-    reference brake, 1 vs 2 OpenBLAS threads: residual Ritz frequencies 1.9 % apart, coupled
-    eigenvalues 6e-4 relative, sigma 0.7 % of the largest).
+    coordinates made the residual vectors, and with them the reduced model, depend on it (on the
+    default reference brake the coupled eigenvalues moved by ~6e-4 relative between 1 and 2
+    OpenBLAS threads, far above rounding).
     """
     r = np.random.default_rng(seed).standard_normal((n, p))
     parts = [r[np.asarray(phys, dtype=int)]]
@@ -908,9 +887,9 @@ def _residual_inertia_vectors(fact, Kib, Mii, Mib, phi, p: int, seed: int = 2026
     ``Psi R = -K_ii^{-1} K_ib R``: 2p solves with the factor, no Psi needed. The vectors are
     M-orthonormalised against the modes *phi* and join them in the caller's Rayleigh-Ritz, so
     the reduction stays a Ritz method (reduced frequencies are upper bounds) with the interior
-    block diagonal. Largest error below 10 kHz at the default 25 kHz cut-off: default reference
-    brake 0.63 % plain, 0.48 % with 16, 0.34 % with 32; test bar 0.61 / 0.067 / 0.010 %; two-block
-    model 3.3 / 0.91 / 0.13 % (``tests/test_reduction.py``). *sample* (n_b x p, from
+    block diagonal. The error below the band top falls as *p* grows (:data:`RESIDUAL_VECTORS`
+    is the default); ``tests/test_reduction.py`` and ``squeal bench stationary`` measure it
+    (README, "Stationary parts"). *sample* (n_b x p, from
     :func:`_boundary_sample`) replaces the draw in the boundary coordinates, which depends on their
     basis.
     """
@@ -972,8 +951,8 @@ def craig_bampton(
         Store the full expansion (dense, n_full x n_reduced) as the reduced model's ``expansion``.
     eigensolver : ``"block"`` or ``"arpack"``
         Fixed-interface modes by the block shift-invert Krylov method (default; 16 vectors per
-        solve: 2.4 x faster than ARPACK for 55 modes of a 28,900-DOF bar, 3 x for the 94 modes
-        of the default reference brake) or by ARPACK (:func:`scipy.sparse.linalg.eigsh`,
+        solve, several times faster than ARPACK on the test bar and the default reference
+        brake) or by ARPACK (:func:`scipy.sparse.linalg.eigsh`,
         shift-invert at 0, one vector per solve). Interiors of at most :data:`DENSE_INTERIOR`
         DOFs use a dense solve.
     boundary_springs : ``"generalised"`` or ``"physical"``

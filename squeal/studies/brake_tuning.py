@@ -28,7 +28,8 @@ __all__ = ["TABLE3_SPRINGS", "MAX_SAMPLES", "BandTarget", "TuningResult", "band_
 
 #: The interface stiffnesses of Table III (with the friction-layer factor), where a model has them.
 #: Most quasi-random candidates of :func:`tune_springs`: the Sobol' design is drawn whole
-#: (2^20 points x 8 stiffnesses: 64 MB), and at ~10 ms per projected solve that is hours already.
+#: (2^20 points x 8 stiffnesses: 64 MB), and at the re-evaluation time of a projected solve
+#: (README, "Performance") that is hours already.
 MAX_SAMPLES = 1 << 20
 
 TABLE3_SPRINGS = (

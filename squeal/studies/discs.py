@@ -29,7 +29,8 @@ from ..plots import _plt, _save
 
 __all__ = ["DEFAULT_VARIANTS", "variants_named", "UnstableMode", "VariantResult", "DiscComparison", "compare_discs", "plot_comparison"]
 
-#: A top-hat disc fitted to the FE column of Table I (squeal.disc.fit.fit_top_hat, 3 mm elements: RMS 0.91 %)
+#: A top-hat disc fitted to the FE column of Table I (squeal.disc.fit.fit_top_hat, 3 mm elements; its RMS
+#: error: README, "Higher-fidelity discs")
 #: with the ring's inner radius held at 84 mm, inside the reference brake's pads (r >= 85 mm).
 TOPHAT_TABLE1 = {
     "model": "axisymmetric", "in_plane_modes": True, "inner_radius": 0.084, "outer_radius": 0.133, "thickness": 0.0135,

@@ -291,7 +291,7 @@ class GapModel:
         ``()`` is the base brake. Otherwise the base brake's reduced stationary model and contact set
         are coupled with the changed disc modes (:meth:`variant_disc`) and projected as the base
         brake is (:func:`squeal.model.build.build_model` with ``stationary_from`` and ``disc``). Cached per
-        *disc*: about 1.2 s per variant on the default brake, 0.6 s on the coarse one.
+        *disc* (each variant costs a coupling and a projection, no new reduction).
         """
         disc = tuple(disc)
         if not disc:

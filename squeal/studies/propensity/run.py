@@ -23,13 +23,11 @@ the Craig-Bampton basis (``pad_modulus`` and ``friction_layer_factor`` are high-
 *projected* terms of the reduction: Galerkin, not exact, away from the nominal value), the
 static contact state (the nodes in contact at the nominal pad modulus and line pressure) and
 the shape of the modal damping (the modes of the nominal springs, scaled by the sampled ratio).
-Measured on the default reference brake at the paper's lowest pad modulus, 5.4 GPa against the
-nominal 8 GPa (``squeal bench propensity``, mu 0.7, Omega 6.2 rad/s, 500-10000 Hz): projected
-re-evaluation against the full solve of the same coupled model, frequencies within 0.035 % and
-sigma within 0.8 % of the largest |sigma|; against the model rebuilt at 5.4 GPa (contact
-re-solved: 82 nodes in contact instead of 79, Craig-Bampton again) frequencies differ by up to
-3.3 % and sigma by 61 % of the largest |sigma| (without static contact in both: 0.75 % and
-2.8 %). The scatter of the pad modulus is therefore a scatter at a fixed contact state; build the
+At the paper's lowest pad modulus the projected re-evaluation agrees closely with the full
+solve of the same coupled model (``squeal bench propensity`` measures it), but the model
+rebuilt at that modulus (contact re-solved, a few nodes more in contact, Craig-Bampton again)
+differs by per cents in frequency and far more in sigma, mostly through the contact state.
+The scatter of the pad modulus is therefore a scatter at a fixed contact state; build the
 model at the centre of the range, or one model per modulus interval, where the contact state
 matters.
 """
