@@ -248,9 +248,12 @@ def couple(
 
     M_terms = terms(stationary.mass) + [Term(disc_block(np.ones(N)))]
     C_terms = terms(C) + [Term(disc_block(2 * xi * omega)), Term(disc_block(2j * l), omega_power=1)]
-    K_terms = terms(stationary.stiffness * loss)
+    def lossy(A):  # no copy of the stiffness when there is no structural loss
+        return A if loss == 1.0 else A * loss
+
+    K_terms = terms(lossy(stationary.stiffness))
     for s in stationary.springs:
-        K_terms += terms(s.matrix * loss, spring=s.name)
+        K_terms += terms(lossy(s.matrix), spring=s.name)
     K_terms += [
         Term(disc_block(omega**2)),
         Term(disc_block(2j * xi * omega * l), omega_power=1),
