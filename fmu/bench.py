@@ -9,11 +9,11 @@ from pathlib import Path
 
 import numpy as np
 
+from squeal.affine import AffineOperator, Parameter
 from squeal.core.eigen import spectrum
-from squeal.core.parametric import ParametricSystem
+from squeal.core.parametric import FRICTION, ParametricSystem
 
 from .build import build_fmu
-from squeal.core.parametric import Term
 
 __all__ = ["BUILD_TARGET_S", "STEP_TARGET_S", "bench_fmu"]
 
@@ -84,7 +84,7 @@ def bench_fmu(system: ParametricSystem, *, repeats: int = 20, mu: float = 0.5, o
             "n": system.n,
             "companion_size": 2 * system.n,
             "terms": n_terms,
-            "springs": len(system.springs),
+            "parameters": len(system.parameters),
             "fmu_bytes": path.stat().st_size,
             "build_s": build_s,
             "instantiate_s": inst_s,
@@ -118,9 +118,9 @@ def synthetic_system(n: int, n_springs: int = 8, seed: int = 0) -> ParametricSys
 
     w2 = (2 * np.pi * np.linspace(500.0, 20000.0, n)) ** 2
     K0 = np.diag(w2)
-    springs = tuple((f"k{j}", 1e7) for j in range(n_springs))
-    K = [Term(K0), Term(sym(1e6), mu_power=1), Term(sym(1e2), omega_power=1), Term(-np.eye(n), omega_power=2)]
-    K += [Term(sym(1e-2), spring=name) for name, _ in springs]
-    C = [Term(2e-3 * np.sqrt(K0)), Term(sym(1.0), mu_power=1), Term(skew(1.0), omega_power=1)]
-    M = [Term(np.eye(n)), Term(sym(1e-3), mu_power=1)]
-    return ParametricSystem(tuple(f"q{i}" for i in range(n)), tuple(M), tuple(C), tuple(K), springs)
+    springs = tuple(Parameter(f"k{j}", 1e7, "N/m", lower=0.0) for j in range(n_springs))
+    K = AffineOperator((K0, sym(1e6), sym(1e2), -np.eye(n)) + tuple(sym(1e-2) for _ in springs),
+                       (1.0, FRICTION, "Omega", "Omega ** 2") + tuple(p.name for p in springs))
+    C = AffineOperator((2e-3 * np.sqrt(K0), sym(1.0), skew(1.0)), (1.0, FRICTION, "Omega"))
+    M = AffineOperator((np.eye(n), sym(1e-3)), (1.0, FRICTION))
+    return ParametricSystem(tuple(f"q{i}" for i in range(n)), M, C, K, springs)

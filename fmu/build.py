@@ -1,10 +1,11 @@
 """Build an FMI 2.0 co-simulation FMU of a frozen squeal model with pythonfmu, and fix what pythonfmu leaves out.
 
-:func:`build_fmu` freezes a :class:`~squeal.core.parametric.ParametricSystem` (its separate mu,
-Omega and spring terms, plus the damping terms at unit ratio) into ``resources/terms.npz``,
-describes the variables in ``resources/interface.json``, packages :mod:`fmu.slave` under a
-module name unique to the frozen model, and then rewrites the ``modelDescription.xml`` that
-pythonfmu 0.7.0 wrote:
+:func:`build_fmu` freezes a :class:`~squeal.core.parametric.ParametricSystem` (every term of its
+affine operators with its coefficient text) into ``resources/terms.npz``, describes the
+variables in ``resources/interface.json`` (one input per named parameter of the system, the
+damping ratios as fixed parameters), packages :mod:`fmu.slave` with :mod:`fmu.slave_core` and a
+copy of :mod:`squeal.expression` under module names unique to the frozen model, and then
+rewrites the ``modelDescription.xml`` that pythonfmu 0.7.0 wrote:
 
 * ``UnitDefinitions`` (SI base-unit exponents; display units rpm for rad/s and kHz for Hz) and
   ``unit`` / ``displayUnit`` / ``min`` / ``max`` on every Real variable (pythonfmu has no units);
@@ -13,8 +14,9 @@ pythonfmu 0.7.0 wrote:
   input and parameter (pythonfmu writes no InitialUnknowns, which fmpy's validation reports);
 * start values written with ``repr`` (shortest round-trip) instead of pythonfmu's ``%.16g``;
 * ``min`` / ``max`` on every input: mu and Omega within the ranges ``squeal.model.config`` accepts for
-  ``[analysis] friction_coefficient`` and ``disc_speeds``, every stiffness in [0, k_max] with
-  k_max from the conditioning of the frozen model (:func:`conditioning_limits`).
+  ``[analysis] friction_coefficient`` and ``disc_speeds``, every other parameter in its own range
+  [lower, upper] with the top lowered to k_max from the conditioning of the frozen model
+  (:func:`conditioning_limits`) where that is smaller.
 
 It also patches pythonfmu's Linux binary (:func:`patch_exit_crash`): its exit-time destructor
 releases the interpreter state a second time, which aborted every C or ctypes host at exit.
@@ -44,8 +46,9 @@ import scipy.linalg
 from squeal.checks import finite as _finite
 from squeal.model.config import SCHEMA as _SCHEMA
 from squeal.errors import ParameterError, SquealError
-from squeal.core.damping_terms import DampingTerms
-from squeal.core.parametric import ParametricSystem
+from squeal.core.coupling import DISC_DAMPING, STATIONARY_DAMPING
+from squeal.core.parametric import MU, OMEGA, ParametricSystem, finite_range
+from squeal import expression as _expression
 
 from . import slave_core as _core
 from .freeze import freeze
@@ -64,6 +67,12 @@ OMEGA_RANGE = (_SCHEMA["analysis"]["disc_speeds"].low, _SCHEMA["analysis"]["disc
 SLAVE_SOURCE = Path(__file__).with_name("slave.py")
 SLAVE3_SOURCE = Path(__file__).with_name("slave3.py")
 CORE_SOURCE = Path(__file__).with_name("slave_core.py")
+#: The coefficient parser the slave uses (standard library only), shipped as ``<module>_expression.py``.
+EXPRESSION_SOURCE = Path(_expression.__file__)
+#: Parameters that become fixed FMU parameters (set at initialisation); every other named parameter is an input.
+FIXED_PARAMETERS = (DISC_DAMPING, STATIONARY_DAMPING)
+#: FMU variable name of the model's speed parameter (the model calls it Omega; the FMU's input has been omega).
+_VARIABLE_OF = {MU.name: "mu", OMEGA.name: "omega"}
 
 #: What the importing Python environment needs (the FMU carries pythonfmu / pythonfmu3 itself).
 RUNTIME_REQUIREMENTS = "numpy>=1.26\nscipy>=1.11\n"
@@ -107,29 +116,29 @@ def _floor2(x: float) -> float:
     return math.floor(x / 10.0**e) * 10.0**e
 
 
-def conditioning_limits(arrays: Mapping[str, np.ndarray], springs, mu: float, omega: float, band_hz) -> dict:
-    """{spring: k_max}: the largest value of each stiffness (the others at their start values) at
+def conditioning_limits(arrays: Mapping[str, np.ndarray], system: ParametricSystem, mu: float, omega: float,
+                        band_hz) -> dict:
+    """{parameter: k_max}: the largest value of each input parameter (the others at their start values) at
     which the in-band eigenvalues are still decided by the model rather than by rounding.
 
     The FMU refuses a point whose :func:`fmu.slave_core.rounding_estimate`, about
     ``eps/2 rho_K (|lambda|_max / |lambda|_ref)^2``, exceeds ``ROUNDING_TOL`` (= the 1e-9 |lambda| at
     which the outputs call a mode unstable). A stiffness k_j adds ``k_j M^-1 B_j`` to ``M^-1 K``
-    (B_j: its K terms per unit k_j), so ``|lambda|_max^2`` grows by about ``(k_j - k_j0) r_j`` with
-    r_j the spectral radius of ``M^-1 B_j``; with rho_K -> 1 (one term dominates) the limit is
+    (B_j: its K terms per unit k_j, ``K(k_j = 1) - K(k_j = 0)`` over the terms whose coefficient
+    names k_j), so ``|lambda|_max^2`` grows by about ``(k_j - k_j0) r_j`` with r_j the spectral
+    radius of ``M^-1 B_j``; with rho_K -> 1 (one term dominates) the limit is
 
         k_max = k_j0 + (2 ROUNDING_TOL / eps |lambda|_ref^2 - |lambda|_max0^2) / r_j,
 
     rounded down to two digits (None when B_j does not stiffen the model). Raises
     ParameterError when the start point itself is ill-conditioned.
     """
-    terms = {x: _core.Terms(arrays, x) for x in ("M", "C", "K")}
-    names = [s for s, _ in springs]
-    values = [float(k) for _, k in springs]
-    n = int(np.shape(arrays["M0"])[0]) if int(arrays["M_count"]) else 0
-    mu_signed = (-1.0 if omega < 0 else 1.0) * mu
-    scale = {1: 0.0, 2: 0.0}  # at the built damping ratios
+    terms = {x: _core.Terms(arrays, x, _expression.Expression) for x in ("M", "C", "K")}
+    names = [p.name for p in system.parameters if p.name not in FIXED_PARAMETERS]
+    start = {**system.nominal_values, "mu": mu, "Omega": omega}
+    n = system.n
     with np.errstate(all="ignore"):
-        M, C, K, sums, _ = _core.assemble(terms, n, mu_signed, omega, values, scale)
+        M, C, K, sums, _ = _core.assemble(terms, n, start)
         lam, lam_max = _core.solve(M, C, K)
     estimate = _core.conditioning(M, C, K, sums, lam, lam_max, band_hz)
     if not estimate <= _core.ROUNDING_TOL:
@@ -139,23 +148,27 @@ def conditioning_limits(arrays: Mapping[str, np.ndarray], springs, mu: float, om
     lam_ref = _core.reference_magnitude(lam, band_hz)
     room = 2.0 * _core.ROUNDING_TOL / _core.EPS * lam_ref**2 - lam_max**2
     lu = scipy.linalg.lu_factor(M, check_finite=False)
-    unit = terms["K"].weights(mu_signed, omega, [1.0] * len(names), scale)
+    T = terms["K"]
     out = {}
-    for j, name in enumerate(names):
-        B = sum((w * A for A, w, jj in zip(terms["K"].matrices, unit, terms["K"].spring) if jj == j), np.zeros((n, n)))
+    for name in names:
+        mine = [i for i, c in enumerate(T.coefficients) if name in c.parameters]
+        one, zero = T.weights({**start, name: 1.0}), T.weights({**start, name: 0.0})
+        B = sum(((one[i] - zero[i]) * T.matrices[i] for i in mine), np.zeros((n, n)))
         r = float(np.abs(scipy.linalg.eigvals(scipy.linalg.lu_solve(lu, B, check_finite=False))).max()) if n else 0.0
-        out[name] = _floor2(values[j] + room / r) if r > 0 and math.isfinite(r) else None
-        if out[name] is not None and out[name] < values[j]:
-            out[name] = values[j]
+        value = start[name]
+        out[name] = _floor2(value + room / r) if r > 0 and math.isfinite(r) else None
+        if out[name] is not None and out[name] < value:
+            out[name] = value
     return out
 
 
-def interface(system: ParametricSystem, *, n_outputs: int, band_hz, disc_ratio: float | None,
-              stationary_ratio: float | None, spring_units: Mapping[str, str], spring_descriptions: Mapping[str, str],
-              mu: float, omega: float, limits: Mapping[str, float | None] | None = None) -> list[dict]:
+def interface(system: ParametricSystem, *, n_outputs: int, band_hz, mu: float, omega: float,
+              limits: Mapping[str, float | None] | None = None) -> list[dict]:
     """The variables of the FMU, in value-reference order (inputs, parameters, outputs).
 
-    *limits*: the largest value of each spring (:func:`conditioning_limits`; None: unbounded).
+    Every named parameter of *system* is an input (its range from the parameter and, for the
+    top, from *limits*: :func:`conditioning_limits`; None: unbounded), except the damping ratios
+    of :data:`FIXED_PARAMETERS`, which are fixed parameters.
     """
     limits = dict(limits or {})
     swap = "modes are ranked anew at every step, so they swap places (and this jumps) when their noise indices cross"
@@ -168,35 +181,30 @@ def interface(system: ParametricSystem, *, n_outputs: int, band_hz, disc_ratio: 
              f"disc speed Omega (rad/s, in [{om_lo:g}, {om_hi:g}]); its sign sets the sliding direction d = sign(Omega)",
              start=omega, unit="rad/s", display="rpm", check=OMEGA_RANGE, minimum=om_lo, maximum=om_hi),
     ]
-    for name, value in system.springs:
-        if name in _RESERVED:
-            raise ParameterError(f"spring name '{name}' collides with an FMU variable name")
+    fixed = []
+    for p in system.parameters:
+        name = p.name
+        if name in _RESERVED and name not in FIXED_PARAMETERS:
+            raise ParameterError(f"parameter name '{name}' collides with an FMU variable name")
         if not _IDENT.match(name):
-            raise ParameterError(f"spring name '{name}' is not an identifier ([A-Za-z_][A-Za-z0-9_]*)")
-        if name == "friction_layer_factor":
-            unit = "1"
-            desc = spring_descriptions.get(name, "factor on the moduli of the friction layer (Table III), dimensionless")
-        elif spring_units.get(name) == "Pa":
-            unit = "Pa"
-            desc = f"modulus (Pa, >= 0): {spring_descriptions.get(name) or name}"
-        else:
-            unit = _unit(spring_units.get(name, "N/m"))
-            desc = spring_descriptions.get(name) or f"interface stiffness '{name}'"
-            desc = f"interface stiffness ({unit}, >= 0): {desc}"
+            raise ParameterError(f"parameter name '{name}' is not an identifier ([A-Za-z_][A-Za-z0-9_]*)")
+        unit = _unit(p.unit)
+        lo, hi = finite_range(p)
+        what = p.description or name
+        if name in FIXED_PARAMETERS:
+            fixed.append(_var(name, ("parameter", name), "parameter", "fixed", f"{what}; fixed at initialisation",
+                              start=p.value, unit=unit, check=(lo, hi), initial="exact", minimum=lo, maximum=hi))
+            continue
         k_max = limits.get(name)
-        if k_max is not None:
+        bounds = ([f">= {lo:g}"] if lo is not None else []) + ([f"<= {hi:g}"] if hi is not None else [])
+        desc = f"{what} ({', '.join([unit] + bounds)})"
+        reason = None
+        if k_max is not None and (hi is None or k_max < hi):  # the conditioning limit is the binding one
             desc += f"; <= {k_max:g}: above, rounding decides the in-band eigenvalues (refused as ill-conditioned)"
-        v.append(_var(name, ("spring", name), "input", "continuous", desc, start=value, unit=unit,
-                      check=(0.0, k_max), minimum=0.0, maximum=k_max, max_reason="conditioning"))
-    if disc_ratio is not None:
-        v.append(_var("disc_damping_ratio", ("parameter", "disc_damping_ratio"), "parameter", "fixed",
-                      "modal damping ratio xi of every disc mode (2 xi omega_m in C, 2 i xi omega_m l Omega in K); "
-                      "fixed at initialisation", start=disc_ratio, unit="1", check=(0.0, 1.0), initial="exact",
-                      minimum=0.0, maximum=1.0))
-    if stationary_ratio is not None:
-        v.append(_var("stationary_damping_ratio", ("parameter", "stationary_damping_ratio"), "parameter", "fixed",
-                      "modal damping ratio of the stationary parts (pads, calliper, ...); fixed at initialisation",
-                      start=stationary_ratio, unit="1", check=(0.0, 1.0), initial="exact", minimum=0.0, maximum=1.0))
+            hi, reason = k_max, "conditioning"
+        v.append(_var(name, ("input", name), "input", "continuous", desc, start=p.value, unit=unit,
+                      check=(lo, hi), minimum=lo, maximum=hi, max_reason=reason))
+    v += fixed
     lo, hi = band_hz
     v.append(_var("band_low", ("parameter", "band_low"), "parameter", "fixed",
                   "lower limit of the frequency band of the outputs (Hz); fixed at initialisation",
@@ -378,33 +386,24 @@ def _model_identifier(name: str) -> str:
     return name
 
 
-def build_fmu(system: ParametricSystem, path, *, n_outputs: int = 20, band_hz=(0.0, 1.0e6),
-              disc_damping: DampingTerms | None = None, stationary_damping: DampingTerms | None = None,
-              spring_units: Mapping[str, str] | None = None, spring_descriptions: Mapping[str, str] | None = None,
-              mu: float = 0.5, omega: float = 10.0, model_name: str = "SquealBrake",
+def build_fmu(system: ParametricSystem, path, *, n_outputs: int = 20, band_hz=(0.0, 1.0e6), mu: float = 0.5, omega: float = 10.0, model_name: str = "SquealBrake",
               description: str | None = None, fmi_version: int = 2) -> Path:
     """Freeze *system* and build a co-simulation FMU at *path*; returns the path.
 
     Parameters
     ----------
     system : ParametricSystem
-        The frozen model, e.g. ``model.projected.system`` (any size; the terms are stored as they are).
+        The frozen model, e.g. ``model.projected.system`` (any size; the terms are stored as they
+        are). Each named parameter becomes an input with the parameter's unit, range and start
+        value; ``disc_damping_ratio`` and ``stationary_damping_ratio`` become fixed parameters.
     path : str or Path
         The ``.fmu`` file to write (its folder is created).
     n_outputs : int
         N, the number of ranked modes among the outputs (``mode[1..N].*``; arrays of N in FMI 3.0).
     band_hz : (float, float)
         Start values of the parameters ``band_low``, ``band_high`` (Hz).
-    disc_damping, stationary_damping : DampingTerms, optional
-        The damping terms at unit ratio (:func:`squeal.core.damping_terms.brake_damping`); each one given
-        adds the parameter ``disc_damping_ratio`` / ``stationary_damping_ratio`` with its ratio as
-        the start value. Without them the damping stays as frozen in *system*.
-    spring_units : mapping, optional
-        Unit per spring, ``"N/m"`` (default) or ``"N m/rad"``; ``friction_layer_factor`` is "1".
-    spring_descriptions : mapping, optional
-        Text per spring (:func:`squeal.core.damping_terms.spring_metadata`).
     mu, omega : float
-        Start values of the inputs mu and omega (rad/s). Spring start values are the system's.
+        Start values of the inputs mu and omega (rad/s). The other start values are the parameters' nominal values.
     model_name : str
         modelName and modelIdentifier (an identifier: it names the binary).
     description : str, optional
@@ -433,9 +432,6 @@ def build_fmu(system: ParametricSystem, path, *, n_outputs: int = 20, band_hz=(0
     path = Path(path)
     if path.suffix != ".fmu":
         raise ParameterError(f"the FMU path must end in .fmu but found '{path}'")
-    for d, what in ((disc_damping, "disc_damping"), (stationary_damping, "stationary_damping")):
-        if d is not None and not isinstance(d, DampingTerms):
-            raise ParameterError(f"{what} must be a DampingTerms (squeal.core.damping_terms.brake_damping) or None")
     try:
         if fmi_version == 3:
             from pythonfmu3.builder import FmuBuilder
@@ -444,13 +440,9 @@ def build_fmu(system: ParametricSystem, path, *, n_outputs: int = 20, band_hz=(0
     except ImportError:
         need = "pythonfmu3==0.3.4" if fmi_version == 3 else "pythonfmu==0.7.0"
         raise SquealError(f"building an FMI {fmi_version}.0 FMU needs {need} (pip install {need})") from None
-    arrays = freeze(system, disc_damping=disc_damping, stationary_damping=stationary_damping)
-    limits = conditioning_limits(arrays, system.springs, mu, omega, (lo, hi))
-    variables = interface(system, n_outputs=n_outputs, band_hz=(lo, hi),
-                          disc_ratio=None if disc_damping is None else disc_damping.ratio,
-                          stationary_ratio=None if stationary_damping is None else stationary_damping.ratio,
-                          spring_units=dict(spring_units or {}), spring_descriptions=dict(spring_descriptions or {}),
-                          mu=mu, omega=omega, limits=limits)
+    arrays = freeze(system)
+    limits = conditioning_limits(arrays, system, mu, omega, (lo, hi))
+    variables = interface(system, n_outputs=n_outputs, band_hz=(lo, hi), mu=mu, omega=omega, limits=limits)
     if fmi_version == 3:
         variables = interface3(variables)
     npz = io.BytesIO()
@@ -458,6 +450,7 @@ def build_fmu(system: ParametricSystem, path, *, n_outputs: int = 20, band_hz=(0
     npz_bytes = npz.getvalue()
     source = (SLAVE3_SOURCE if fmi_version == 3 else SLAVE_SOURCE).read_text(encoding="utf-8")
     core_source = CORE_SOURCE.read_text(encoding="utf-8")
+    expression_source = EXPRESSION_SOURCE.read_text(encoding="utf-8")
     spec = {
         "fmi_version": fmi_version,
         "model_name": name,
@@ -465,17 +458,17 @@ def build_fmu(system: ParametricSystem, path, *, n_outputs: int = 20, band_hz=(0
                                        f"growth rate, frequency and noise index of {n_outputs} ranked modes"),
         "n": system.n,
         "n_outputs": n_outputs,
-        "springs": [s for s, _ in system.springs],
-        "disc_damping_built": 0.0 if disc_damping is None else disc_damping.ratio,
-        "stationary_damping_built": 0.0 if stationary_damping is None else stationary_damping.ratio,
+        "parameters": {**_VARIABLE_OF, **{p.name: p.name for p in system.parameters}},
         "variables": variables,
     }
     digest = hashlib.sha256()
-    for part in (npz_bytes, json.dumps(spec, sort_keys=True).encode(), source.encode(), core_source.encode()):
+    for part in (npz_bytes, json.dumps(spec, sort_keys=True).encode(), source.encode(), core_source.encode(),
+                 expression_source.encode()):
         digest.update(part)
     module = f"squeal_fmu{fmi_version}_{digest.hexdigest()[:16]}"
     spec["module"] = module
     spec["core_module"] = f"{module}_core"
+    spec["expression_module"] = f"{module}_expression"
     path.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="squeal_fmu_") as tmp:
         tmp = Path(tmp)
@@ -483,11 +476,13 @@ def build_fmu(system: ParametricSystem, path, *, n_outputs: int = 20, band_hz=(0
         src.mkdir()
         script = src / f"{module}.py"
         script.write_text(source, encoding="utf-8")
-        files = [src / "interface.json", src / "terms.npz", src / f"{spec['core_module']}.py", src / "requirements.txt"]
+        files = [src / "interface.json", src / "terms.npz", src / f"{spec['core_module']}.py", src / "requirements.txt",
+                 src / f"{spec['expression_module']}.py"]
         files[0].write_text(json.dumps(spec, indent=1), encoding="utf-8")
         files[1].write_bytes(npz_bytes)
         files[2].write_text(core_source, encoding="utf-8")
         files[3].write_text(RUNTIME_REQUIREMENTS, encoding="utf-8")  # for `pythonfmu deploy -f FILE.fmu`
+        files[4].write_text(expression_source, encoding="utf-8")
         out = tmp / "out"
         out.mkdir()
         saved_path = list(sys.path)
@@ -499,7 +494,7 @@ def build_fmu(system: ParametricSystem, path, *, n_outputs: int = 20, band_hz=(0
         finally:
             # the builders leave the script folder on sys.path and the modules imported: undo both
             sys.path[:] = saved_path
-            for m in (module, spec["core_module"]):
+            for m in (module, spec["core_module"], spec["expression_module"]):
                 sys.modules.pop(m, None)
         _rewrite(Path(raw), path, variables, fix_model_description3 if fmi_version == 3 else fix_model_description)
     return path

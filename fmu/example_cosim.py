@@ -32,9 +32,7 @@ import numpy as np
 
 from fmu.build import build_fmu
 from squeal.core.coupling import couple
-from squeal.core.damping_terms import brake_damping, spring_metadata
 from squeal.stationary import Damping
-from squeal.stationary.damping import damping_matrix
 
 HERE = Path(__file__).resolve().parent
 
@@ -46,12 +44,9 @@ def demo_fmu(path: Path) -> Path:
 
     st = dataclasses.replace(toy_stationary(back=1e7), damping=Damping("modal", 0.002))
     disc = toy_disc()
-    brake = couple(st, disc, damping=damping_matrix(st))
-    disc_d, st_d = brake_damping(brake, disc)
-    units, descriptions = spring_metadata(brake)
-    return build_fmu(brake.system, path, n_outputs=10, band_hz=(500.0, 12000.0), disc_damping=disc_d,
-                     stationary_damping=st_d, spring_units=units, spring_descriptions=descriptions,
-                     mu=0.35, omega=157.0, model_name="ToyBrake")
+    brake = couple(st, disc)  # modal damping: the ratio is a parameter of the system and so of the FMU
+    return build_fmu(brake.system, path, n_outputs=10, band_hz=(500.0, 12000.0), mu=0.35, omega=157.0,
+                     model_name="ToyBrake")
 
 
 def mu_of_temperature(T: float, mu0=0.35, dmu=0.35, T_peak=180.0, T_width=70.0) -> float:

@@ -1,4 +1,4 @@
-"""``squeal fmu build``: the FMU of a configuration (build the projected model, its damping terms, the FMU)."""
+"""``squeal fmu build``: the FMU of a configuration (build the projected model, then the FMU)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,6 @@ import time
 
 from squeal.model import build as model_build
 from squeal.model.case import Case, as_case
-from squeal.core.damping_terms import brake_damping, spring_metadata
 from squeal.errors import ParameterError
 
 from .build import _model_identifier, build_fmu
@@ -18,7 +17,8 @@ def build_from_config(cfg: dict | Case, path, *, n_outputs: int = 20, model_name
                       model=None, fmi_version: int = 2):
     """``squeal fmu build``: model_build.build_model(cfg, projected=True), then :func:`fmu.build.build_fmu` of its projected system.
 
-    The disc and stationary damping ratios become parameters (exact, see the module docstring),
+    Every named parameter of the projected system becomes an input (the springs) or a fixed
+    parameter (the damping ratios; exact, as every term of the operators is frozen),
     the band limits are the Case's ``band_hz`` (``[analysis] band_hz``), the start values of mu and
     Omega its ``fmu_start`` (the first ``friction_coefficient`` and the first ``disc_speeds``;
     :class:`squeal.model.case.Case`). *cfg* is a configuration or its Case. Returns (path, info).
@@ -38,15 +38,11 @@ def build_from_config(cfg: dict | Case, path, *, n_outputs: int = 20, model_name
         model = model_build.build_model(case, projected=True, progress=say)
     if model.projected is None:
         raise ParameterError("build_from_config: the model has no projected system")
-    say("damping terms")
-    disc_d, st_d = brake_damping(model.brake, model.brake.disc, model.projected.basis)
-    units, descriptions = spring_metadata(model.brake)
     start = case.fmu_start
     say("FMU")
     t1 = time.perf_counter()
     out = build_fmu(model.projected.system, path, n_outputs=n_outputs, band_hz=case.band_hz,
-                    disc_damping=disc_d, stationary_damping=st_d, spring_units=units,
-                    spring_descriptions=descriptions, mu=start.mu, omega=start.omega,
+                    mu=start.mu, omega=start.omega,
                     model_name=model_name, fmi_version=fmi_version)
     info = {**model.info, "seconds_fmu": time.perf_counter() - t1, "seconds_fmu_total": time.perf_counter() - t0}
     return out, info

@@ -1,65 +1,68 @@
 """Freezing a parametric brake model for the FMU: the arrays of ``terms.npz``.
 
-The FMU (:func:`fmu.build.build_fmu`) stores the *separate* terms of a
-:class:`~squeal.core.parametric.ParametricSystem` - the friction (d mu)^p, speed Omega^q and spring
-terms - so that every input can change at run time; the damping of the disc and of the
-stationary parts are added as terms at unit ratio (:mod:`squeal.core.damping_terms`), in groups, so
-that the FMU's damping-ratio parameters act exactly.
+The FMU (:func:`fmu.build.build_fmu`) stores every term of the affine operators M, C and K of a
+:class:`~squeal.core.parametric.ParametricSystem` as its own matrix, with its coefficient as text
+(:class:`~squeal.expression.Expression`), so that every parameter - mu, Omega, each stiffness,
+the damping ratios - can change at run time: the slave (:mod:`fmu.slave_core`) parses the texts
+with a copy of :mod:`squeal.expression` shipped in the FMU and forms ``sum_i theta_i(p) A_i`` in
+the order and arithmetic of :meth:`squeal.affine.AffineOperator.evaluate`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-
 import numpy as np
 
-from squeal.core.damping_terms import DampingTerms
-from squeal.errors import ParameterError
 from squeal.core.parametric import ParametricSystem
+from squeal.errors import ParameterError
+from squeal.expression import Expression, ExpressionError
 
-__all__ = ["GROUP_DISC", "GROUP_FROZEN", "GROUP_STATIONARY", "freeze"]
-
-GROUP_FROZEN, GROUP_DISC, GROUP_STATIONARY = 0, 1, 2
-
-
-def _check_terms(name: str, terms, n: int, springs: Mapping[str, float]):
-    for t in terms:
-        if np.shape(t.matrix) != (n, n):
-            raise ParameterError(f"{name}: expected ({n}, {n}) but found {np.shape(t.matrix)}")
-        if t.spring is not None and t.spring not in springs:
-            raise ParameterError(f"{name} names unknown spring '{t.spring}'")
+__all__ = ["freeze"]
 
 
-def freeze(system: ParametricSystem, *, disc_damping: DampingTerms | None = None,
-           stationary_damping: DampingTerms | None = None) -> dict[str, np.ndarray]:
-    """The arrays of ``terms.npz``: ``M0, M1, ...`` and ``M_mu, M_omega, M_spring, M_group, M_count`` per matrix.
+def _probes(system: ParametricSystem) -> list[dict]:
+    """Two generic parameter points (not special values such as 0 or 1) at which texts are compared."""
+    nominal = system.nominal_values
+    return [{**{k: 1.37 * v + 0.29 for k, v in nominal.items()}, "mu": 0.31, "Omega": 7.3},
+            {**{k: 0.61 * v + 1.13 for k, v in nominal.items()}, "mu": 0.83, "Omega": -2.9}]
 
-    Terms keep the order of *system* (group 0), followed by the disc (1) and stationary (2)
-    damping terms at unit ratio. Spring indices refer to ``system.springs``.
+
+def _value(c: Expression, values):
+    try:
+        return c(values)
+    except (ExpressionError, ArithmeticError, ValueError):
+        return "error"
+
+
+def _same(a, b) -> bool:
+    return a == b or (a != a and b != b)  # equal, or both NaN
+
+
+def _check_text(c: Expression, probes, where: str) -> None:
+    """The FMU reads *c* back from its text: refuse a text that does not evaluate as *c* does."""
+    back = Expression(c.text)
+    if back.parameters != c.parameters or not all(_same(_value(c, v), _value(back, v)) for v in probes):
+        raise ParameterError(f"{where}: the coefficient's text '{c.text}' does not read back as the coefficient "
+                             "itself (the FMU would evaluate another expression)")
+
+
+def freeze(system: ParametricSystem) -> dict[str, np.ndarray]:
+    """The arrays of ``terms.npz``: ``M0, M1, ...`` with ``M_count`` and ``M_coefficient`` (texts) per matrix.
+
+    Each coefficient text is read back and compared with the coefficient at two generic points
+    (the FMU knows the coefficients by their texts only); a text that evaluates otherwise is refused.
     """
     if not isinstance(system, ParametricSystem):
         raise ParameterError(f"freeze: expected a ParametricSystem, not {type(system).__name__}")
-    springs = system.spring_values
-    index = {name: j for j, (name, _) in enumerate(system.springs)}
     out: dict[str, np.ndarray] = {}
+    probes = _probes(system)
     for name in ("M", "C", "K"):
-        entries = [(t, GROUP_FROZEN) for t in getattr(system, name)]
-        for group, d in ((GROUP_DISC, disc_damping), (GROUP_STATIONARY, stationary_damping)):
-            if d is None:
-                continue
-            if name == "M":
-                continue
-            extra = getattr(d, name)
-            _check_terms(f"{'disc' if group == GROUP_DISC else 'stationary'} damping {name} term", extra, system.n, springs)
-            entries += [(t, group) for t in extra]
-        for i, (t, _) in enumerate(entries):
-            m = t.matrix.toarray() if hasattr(t.matrix, "toarray") else np.asarray(t.matrix)
+        op = getattr(system, name)
+        for i, (c, A) in enumerate(op):
+            _check_text(c, probes, f"{name} term {i}")
+            m = A.toarray() if hasattr(A, "toarray") else np.asarray(A)
             if not np.all(np.isfinite(m)):
-                raise ParameterError(f"{name} term {i} has non-finite entries")
+                raise ParameterError(f"{name} term {i} ({c}) has non-finite entries")
             out[f"{name}{i}"] = np.ascontiguousarray(m)
-        out[f"{name}_count"] = np.array(len(entries))
-        out[f"{name}_mu"] = np.array([t.mu_power for t, _ in entries], dtype=np.int64)
-        out[f"{name}_omega"] = np.array([t.omega_power for t, _ in entries], dtype=np.int64)
-        out[f"{name}_spring"] = np.array([-1 if t.spring is None else index[t.spring] for t, _ in entries], dtype=np.int64)
-        out[f"{name}_group"] = np.array([g for _, g in entries], dtype=np.int64)
+        out[f"{name}_count"] = np.array(len(op))
+        out[f"{name}_coefficient"] = np.array([c.text for c in op.coefficients], dtype=str)
     return out

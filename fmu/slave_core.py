@@ -4,16 +4,14 @@ Copied into the FMU's ``resources/`` as ``<module>_core.py`` next to the slave s
 (``fmu/slave.py`` for FMI 2.0, ``fmu/slave3.py`` for FMI 3.0), both under a module name unique
 to the frozen model (see :func:`fmu.build.build_fmu`). It reads two files next to it:
 
-* ``interface.json``: the variables (names, causality, start values, units, checks), the
-  spring names and the damping ratios the frozen terms were built at;
-* ``terms.npz``: every term of M, C and K as its own matrix ``M0``, ``M1``, ... with the powers
-  ``<X>_mu`` (of the signed friction coefficient d mu, d = sign(Omega)), ``<X>_omega`` (of Omega),
-  the spring index ``<X>_spring`` (-1: none) and the group ``<X>_group`` (0: the frozen model,
-  1: disc damping at unit ratio, 2: stationary damping at unit ratio).
+* ``interface.json``: the variables (names, causality, start values, units, checks) and which
+  model parameter each input or parameter sets (``parameters``: model name -> variable key);
+* ``terms.npz``: every term of M, C and K as its own matrix ``M0``, ``M1``, ... with its
+  coefficient as text ``<X>_coefficient`` (e.g. ``mu * direction(Omega) * brake_fluid``), parsed by
+  the copy of :mod:`squeal.expression` shipped next to this file (``expression_module``).
 
 At an operating point :class:`BrakeModel` forms ``M, C, K`` as the weighted sums of the terms
-(in the order and the arithmetic of :meth:`squeal.core.parametric.ParametricSystem.matrices`), adds
-the damping terms weighted by ``(ratio - ratio_built)``, solves the companion-matrix
+(in the order and the arithmetic of :meth:`squeal.affine.AffineOperator.evaluate`), solves the companion-matrix
 eigenproblem of :func:`squeal.core.eigen.solve_standard` and keeps one of each conjugate pair
 (omega > 0), as :func:`squeal.core.eigen.spectrum` does; so the outputs are the library's.
 
@@ -31,6 +29,7 @@ at which the outputs classify a mode as unstable (sigma > 1e-9 |lambda|): beyond
 the ranking and dominant_frequency are decided by rounding, not by the model.
 """
 
+import importlib
 import json
 import math
 import os
@@ -67,34 +66,23 @@ ROUNDING_TOL = UNSTABLE_TOL
 
 
 class Terms:
-    """The frozen terms of one matrix (M, C or K), in the stored order."""
+    """The frozen terms of one matrix (M, C or K), in the stored order; *parse* turns a text into a coefficient."""
 
-    def __init__(self, data, name):
+    def __init__(self, data, name, parse):
         count = int(data[f"{name}_count"])
         self.matrices = [data[f"{name}{i}"] for i in range(count)]
-        self.mu = [int(p) for p in data[f"{name}_mu"]]
-        self.omega = [int(p) for p in data[f"{name}_omega"]]
-        self.spring = [int(j) for j in data[f"{name}_spring"]]
-        self.group = [int(g) for g in data[f"{name}_group"]]
+        self.coefficients = [parse(str(t)) for t in data[f"{name}_coefficient"]]
         self.norms = [float(np.linalg.norm(A)) for A in self.matrices]  # Frobenius, for rounding_estimate
 
-    def weights(self, mu_signed, omega, springs, scale):
-        """w_t = scale[group] * (d mu)^p * Omega^q * (k_j or 1) of every term, in the stored order."""
-        out = []
-        for p, q, j, g in zip(self.mu, self.omega, self.spring, self.group):
-            w = mu_signed**p * omega**q
-            if j >= 0:
-                w *= springs[j]
-            if g:
-                w = scale[g] * w
-            out.append(w)
-        return out
+    def weights(self, values):
+        """theta_t(values) of every term, in the stored order (*values*: model parameter name -> value)."""
+        return [c(values) for c in self.coefficients]
 
-    def total(self, n, mu_signed, omega, springs, scale, weights=None):
+    def total(self, n, values, weights=None):
         """sum of w_t A_t (see :meth:`weights`), zero weights skipped."""
         out = None
         if weights is None:
-            weights = self.weights(mu_signed, omega, springs, scale)
+            weights = self.weights(values)
         for A, w in zip(self.matrices, weights):
             if w == 0.0:
                 continue
@@ -103,6 +91,13 @@ class Terms:
             dtype = np.result_type(*self.matrices) if self.matrices else float
             out = np.zeros((n, n), dtype=dtype)
         return out
+
+
+def load_terms(here, spec):
+    """{"M": Terms, "C": Terms, "K": Terms} of ``terms.npz`` in *here*, coefficients parsed by the shipped expression module."""
+    parse = importlib.import_module(spec["expression_module"]).Expression
+    with np.load(os.path.join(here, "terms.npz")) as data:
+        return {name: Terms(data, name, parse) for name in ("M", "C", "K")}
 
 
 def solve(M, C, K):
@@ -177,13 +172,13 @@ def rounding_estimate(abs_sums, norms, lam_max, lam_ref):
     return 0.5 * EPS * (rho["M"] + damping + rho["K"] * (lam_max / lam_ref) ** 2)
 
 
-def assemble(terms, n, mu_signed, omega, springs, scale):
+def assemble(terms, n, values):
     """(M, C, K, {X: sum_t |w_t| ||X_t||_F}, {X: [|w_t| ||X_t||_F per term]}) of the *terms* (``Terms`` per name)."""
     mats, sums, parts = [], {}, {}
     for x in ("M", "C", "K"):
         T = terms[x]
-        w = T.weights(mu_signed, omega, springs, scale)
-        mats.append(T.total(n, mu_signed, omega, springs, scale, weights=w))
+        w = T.weights(values)
+        mats.append(T.total(n, values, weights=w))
         parts[x] = [abs(wi) * nrm for wi, nrm in zip(w, T.norms)]
         sums[x] = math.fsum(parts[x])
     return (*mats, sums, parts)
@@ -232,15 +227,12 @@ class BrakeModel:
 
     def __init__(self, here, spec, log):
         self.log = log
-        with np.load(os.path.join(here, "terms.npz")) as data:
-            self.terms = {name: Terms(data, name) for name in ("M", "C", "K")}
+        self.terms = load_terms(here, spec)
         self.n = int(spec["n"])
         self.n_outputs = int(spec["n_outputs"])
-        self.built_ratio = {1: float(spec["disc_damping_built"]), 2: float(spec["stationary_damping_built"])}
-        # the damping ratios stay at the built values when the FMU has no parameter for them
-        self.values = {"disc_damping_ratio": self.built_ratio[1], "stationary_damping_ratio": self.built_ratio[2]}
+        self.values = {}
         self.checks = {}
-        self.springs = list(spec["springs"])
+        self.parameters = dict(spec["parameters"])  # model parameter name -> variable key
         self.value_refs = {}  # key -> valueReference, set by the slave after registering the variables
         for v in spec["variables"]:
             if v["causality"] in ("input", "parameter"):
@@ -351,19 +343,21 @@ class BrakeModel:
     # -- the computation ---------------------------------------------------------------------
     def assemble(self):
         """:func:`assemble` at the current values."""
-        v = self.values
-        mu, omega = v["mu"], v["omega"]
-        mu_signed = (-1.0 if omega < 0 else 1.0) * mu
-        springs = [v[s] for s in self.springs]
-        scale = {1: v["disc_damping_ratio"] - self.built_ratio[1], 2: v["stationary_damping_ratio"] - self.built_ratio[2]}
-        return assemble(self.terms, self.n, mu_signed, omega, springs, scale)
+        return assemble(self.terms, self.n, {name: self.values[key] for name, key in self.parameters.items()})
 
     def _dominant_input(self, parts):
-        """(valueReference, name) of the input whose K terms weigh most (-1, 'the frozen terms' if none)."""
-        T = self.terms["K"]
+        """(valueReference, name) of the input whose K terms weigh most (-1, 'the frozen terms' if none).
+
+        A term counts for the first input parameter of its coefficient other than mu and Omega
+        (a stiffness, a factor), else for Omega, else mu; a fixed parameter (a damping ratio) is
+        no input, so a term weighted by a ratio alone counts for the frozen terms.
+        """
         by = {}
-        for part, p, q, j in zip(parts["K"], T.mu, T.omega, T.spring):
-            key = self.springs[j] if j >= 0 else ("omega" if q else ("mu" if p else None))
+        for part, c in zip(parts["K"], self.terms["K"].coefficients):
+            names = sorted(c.parameters)
+            own = [x for x in names if x not in ("mu", "Omega") and not self.checks[self.parameters[x]][2]]
+            name = own[0] if own else ("Omega" if "Omega" in names else ("mu" if "mu" in names else None))
+            key = self.parameters.get(name) if name is not None else None
             by[key] = by.get(key, 0.0) + part
         key = max(by, key=by.get)
         if key is None:

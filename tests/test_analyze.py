@@ -102,7 +102,7 @@ def test_energy_shares_of_the_reduced_brake_count_element_terms_once():
     assert {"friction_layer_factor", "pad_modulus"} <= names
     p = model.point(0.0, 0.0)
     s = spectrum(model.brake.system.at(p)).band(500.0, 10000.0)
-    parts = model.partition.many(s.eigenvalues, s.vectors, dict(p.springs))
+    parts = model.partition.many(s.eigenvalues, s.vectors, dict(p.values))
     pad_strain = 0.0
     for part in parts:
         tk, ts = part.totals

@@ -2,7 +2,7 @@
 
 References: the exact Kirchhoff plate (squeal.disc.AnnularPlate, Bessel functions) in the thin
 limit; a 3-D solid model of the same top-hat disc in scikit-fem (20-node serendipity
-hexahedra on a revolved mesh, no Fourier decomposition; squeal.disc.axisymmetric.
+hexahedra on a revolved mesh, no Fourier decomposition; squeal.disc.solid3d.
 solid_3d_frequencies, shared with `squeal bench disc`, which runs this slow test); the closed-form
 torsional modes of a free annulus; Richardson's rate on three nested meshes; the coupling's
 own mu = 0 and conjugation properties.
@@ -19,7 +19,8 @@ import scipy.special as sp
 
 from squeal import AnnularPlate
 from squeal.core.coupling import couple
-from squeal.disc.axisymmetric import HubSupport, TopHatDisc, solid_3d_comparison
+from squeal.disc.axisymmetric import HubSupport, TopHatDisc
+from squeal.disc.solid3d import solid_3d_comparison
 from squeal.disc.fit import TABLE1_FE_HZ, fit_top_hat, out_of_plane_frequencies
 from squeal.core.eigen import solve_standard, spectrum
 from squeal.errors import ParameterError

@@ -123,14 +123,14 @@ def test_matrix_market_array_storage_reads_like_coordinate_storage(tmp_path):
     and coordinate storage gives the matrix scipy wrote, exactly."""
     model = toy_stationary()
     export_stationary(model, tmp_path / "c")
-    K = model.stiffness.toarray()
+    K = model.K0.toarray()
     K[0, 1] = K[1, 0] = -1.25e6  # entries off the diagonal in both triangles
     for sym in ("general", "symmetric"):
         export_stationary(model, tmp_path / sym)
         scipy.io.mmwrite(str(tmp_path / sym / "K.mtx"), K, precision=17, symmetry=sym)
         assert "array" in (tmp_path / sym / "K.mtx").read_text().splitlines()[0]
         got = load_stationary_file(tmp_path / sym / "stationary.toml")
-        np.testing.assert_array_equal(got.stiffness.toarray(), K)
+        np.testing.assert_array_equal(got.K0.toarray(), K)
 
 
 # ------------------------------------------------------------------------------ magnitudes
@@ -142,7 +142,7 @@ def test_spring_values_beyond_the_model_stiffness_scale(tmp_path, capsys):
     model = tmp_path / "model"
     export_stationary(soft, model)
     analyze_refused(capsys, tmp_path, config_text(model, extra="[springs]\nfluid = 1e300\n"), "bad.toml: [springs] fluid = 1e+300")
-    scale = float(np.median(soft.stiffness.diagonal()))
+    scale = float(np.median(soft.K0.diagonal()))
     too_stiff = 2 * STIFFNESS_RATIO_LIMIT * scale  # below the absolute 1e15: only the relative bound sees it
     assert too_stiff < 1e15
     analyze_refused(capsys, tmp_path, config_text(model, fluid=f"{too_stiff!r}"), "bad.toml: [stationary.springs]",
@@ -161,7 +161,7 @@ def test_imported_matrix_entry_of_absurd_magnitude(toy, capsys):
     lines[k + 2] = f"{i} {j} 1e300"
     (model / "K.mtx").write_text("\n".join(lines) + "\n")
     err = analyze_refused(capsys, tmp_path, config_text(model), "K.mtx: K entry 1e+300", "median diagonal entry")
-    assert 1e300 / np.median(toy_stationary().stiffness.diagonal()) > ENTRY_RATIO_LIMIT and "1/eps" in err
+    assert 1e300 / np.median(toy_stationary().K0.diagonal()) > ENTRY_RATIO_LIMIT and "1/eps" in err
 
 
 def test_singular_stiffness_without_reduction_is_refused_with_a_hint(tmp_path, capsys):
@@ -338,7 +338,7 @@ def test_export_of_a_reduced_model_says_reduction_off(tmp_path):
     toml = export_stationary(model, tmp_path / "red").read_text()
     assert "Already reduced (2 generalised coordinates): analyse it with [reduction] enabled = false" in toml
     back = load_stationary_file(tmp_path / "red" / "stationary.toml")
-    assert (back.stiffness != sps.csr_matrix(K)).nnz == 0
+    assert (back.K0 != sps.csr_matrix(K)).nnz == 0
     assert math.isclose(back.mass.diagonal().sum(), n)
 
 

@@ -101,7 +101,7 @@ def test_mesh_presets():
 
 def test_symmetric_matrices_and_positive_definite_mass(coarse):
     m = coarse.model
-    for name, A in [("M", m.mass), ("K0", m.stiffness)] + [(s.name, s.matrix) for s in m.springs]:
+    for name, A in [("M", m.mass), ("K0", m.K0)] + [(s.name, s.matrix) for s in m.springs]:
         assert abs(A - A.T).max() == 0.0, name
     shift = m.mass.diagonal().mean()
     lowest = sla.eigsh(m.mass.tocsc(), 1, sigma=-shift, which="LM", return_eigenvectors=False)[0]
@@ -149,7 +149,7 @@ def test_friction_layer_factor_is_a_term(coarse):
     assert doubled.spring("friction_layer_factor").value == 2.0
     K2 = doubled.stiffness_matrix()
     assert abs(K2 - m.stiffness_matrix({"friction_layer_factor": 2.0})).max() <= 1e-12 * abs(K2).max()
-    assert abs(doubled.stiffness - m.stiffness).max() == 0.0
+    assert abs(doubled.K0 - m.K0).max() == 0.0
 
 
 def test_pad_modulus_is_a_term(coarse):
@@ -161,7 +161,7 @@ def test_pad_modulus_is_a_term(coarse):
     K2 = soft.stiffness_matrix()
     # rounding of a sum of element matrices scaled by 1/E and E: a few ulps of the largest entry
     assert abs(K2 - m.stiffness_matrix({"pad_modulus": 5.4e9})).max() <= 1e-12 * abs(K2).max()
-    assert abs(soft.stiffness - m.stiffness).max() == 0.0
+    assert abs(soft.K0 - m.K0).max() == 0.0
     with pytest.raises(ParameterError, match="pad_modulus="):
         brake.reference_brake("coarse", springs={"pad_modulus": 6e9})
 
@@ -173,7 +173,7 @@ def test_components_are_separate_solids(coarse):
     group = {"pad_inboard": 0, "backplate_inboard": 0, "pad_outboard": 1, "backplate_outboard": 1, "piston": 2,
              "calliper": 3, "pins": 3, "carrier": 4}
     g = np.array([group[c] for c in m.dof_component])
-    K0 = m.stiffness.tocoo()
+    K0 = m.K0.tocoo()
     assert np.all(g[K0.row] == g[K0.col])
     M = m.mass.tocoo()
     assert np.all(g[M.row] == g[M.col])
@@ -197,7 +197,7 @@ def test_contacts_and_cylindrical_dofs(coarse):
     # a free solid (the outboard pad with its back plate) in cylindrical DOFs: rigid rotation about
     # the disc axis and rigid x translation give no elastic force
     sel = np.isin(comp, ["pad_outboard", "backplate_outboard"])
-    K = m.stiffness[sel][:, sel] + m.spring("friction_layer_factor").matrix[sel][:, sel]
+    K = m.K0[sel][:, sel] + m.spring("friction_layer_factor").matrix[sel][:, sel]
     nodes = m.dof_node[sel]
     dirs = np.array(m.dof_direction)[sel]
     pos = m.nodes.index(nodes)

@@ -157,7 +157,7 @@ def test_layer_moduli_from_pressure(coarse, brake_result):
     fac = contact.layer_factors(coarse, r, law)
     assert fac.min() == pytest.approx(0.2) and fac.max() > 1.0
     # only the layer term changes, and it is the per-element sum of the factored layer elements
-    assert abs(rebuilt.model.stiffness - coarse.model.stiffness).max() == 0.0
+    assert abs(rebuilt.model.K0 - coarse.model.K0).max() == 0.0
     old, new = (b.model.spring("friction_layer_factor").matrix for b in (coarse, rebuilt))
     assert abs(new - old).max() > 0
     with pytest.raises(ParameterError, match="layer law"):

@@ -209,7 +209,7 @@ def test_energy_shares_partition_and_virial(toy):
     brake = couple(st, disc, damping=np.zeros((st.n, st.n)))
     s = _spec(brake, 0.0, 0.0)
     part = EnergyPartition(brake)
-    springs = brake.system.spring_values
+    springs = brake.system.nominal_values
     disc_dominated = 0
     for i in range(len(s)):
         p = part(s.eigenvalues[i], s.vectors[:, i], springs)

@@ -94,7 +94,7 @@ def test_tuned_reference_example_runs_on_the_coarse_mesh():
     cfg = load_config(EXAMPLES / "tuned-reference.toml")
     cfg["stationary"]["mesh"] = "coarse"
     model = build_model(cfg)
-    values = model.brake.system.spring_values
+    values = model.brake.system.nominal_values
     for name, v in cfg["springs"].items():
         if name in values:
             assert values[name] == pytest.approx(v, rel=1e-12)

@@ -30,18 +30,14 @@ from toy import toy_stationary
 
 from fmu import build_fmu
 from squeal import AnnularPlate, InnerEdge
-from squeal.core.coupling import couple
+from squeal.affine import AffineOperator, Parameter
+from squeal.core.coupling import DISC_DAMPING, STATIONARY_DAMPING, couple
 from squeal.core.eigen import spectrum
 from squeal.errors import ParameterError
-from squeal.core.damping_terms import (
-    DampingTerms,
-    brake_damping,
-    expected_outputs,
-    rank_modes,
-    spring_metadata,
-)
+from squeal.expression import Expression
 from squeal.core.minimal import two_dof
-from squeal.core.parametric import ParametricSystem, Term
+from squeal.core.parametric import FRICTION, ParametricSystem
+from squeal.core.ranking import expected_outputs, rank_modes
 from squeal.stationary import Damping
 from squeal.stationary.damping import damping_matrix
 
@@ -54,19 +50,21 @@ def disc_modes(xi):
     return plate.modes(range(1), 4)
 
 
-def toy_brake(stationary_ratio=0.0, disc_ratio=0.0):
+def toy_brake(stationary_ratio=0.0, disc_ratio=0.0, explicit=False):
+    """The toy brake with both damping ratios as parameters (the toy's Damping("none") is modal damping at
+    ratio 0); *explicit*: the stationary damping as a given matrix instead (a constant term, no parameter)."""
     st = toy_stationary()
     if stationary_ratio:
         st = dataclasses.replace(st, damping=Damping("modal", stationary_ratio))
-    return couple(st, disc_modes(disc_ratio), damping=damping_matrix(st))
+    return couple(st, disc_modes(disc_ratio), damping=damping_matrix(st) if explicit else None)
 
 
-def springy_two_dof() -> ParametricSystem:
+def springy_two_dof(pin_unit="N m/rad") -> ParametricSystem:
     """The 2-DOF model with a friction-layer factor and a rotational spring (units "1" and N m/rad)."""
-    base = two_dof(c=2.0)
-    K = base.K + (Term(np.diag([1e5, 0.0]), spring="friction_layer_factor"),
-                  Term(np.diag([0.0, 1.0]), spring="pin_rotation"))
-    return ParametricSystem(base.labels, base.M, base.C, K, (("friction_layer_factor", 1.0), ("pin_rotation", 2e4)))
+    K = AffineOperator((np.diag([1e5, 0.0]), np.diag([0.0, 1.0])), ("friction_layer_factor", "pin_rotation"))
+    return two_dof(c=2.0).add_terms(K=K, parameters=(
+        Parameter("friction_layer_factor", 1.0, "1", "factor on the friction-layer stiffness", lower=0.0),
+        Parameter("pin_rotation", 2e4, pin_unit, "rotational stiffness of the pin", lower=0.0)))
 
 
 @pytest.fixture(scope="module")
@@ -74,16 +72,12 @@ def built(tmp_path_factory):
     """Two FMUs built once: the toy brake (with both damping parameters) and the springy 2-DOF model."""
     d = tmp_path_factory.mktemp("fmu")
     brake = toy_brake()
-    disc_d, st_d = brake_damping(brake, disc_modes(0.0))
-    units, descriptions = spring_metadata(brake)
-    toy_path = build_fmu(brake.system, d / "toy.fmu", n_outputs=N_OUT, band_hz=BAND, disc_damping=disc_d,
-                         stationary_damping=st_d, spring_units=units, spring_descriptions=descriptions,
-                         mu=0.3, omega=5.0, model_name="ToyBrake")
+    assert {STATIONARY_DAMPING, DISC_DAMPING} <= set(brake.system.parameter_names)
+    toy_path = build_fmu(brake.system, d / "toy.fmu", n_outputs=N_OUT, band_hz=BAND, mu=0.3, omega=5.0,
+                         model_name="ToyBrake")
     two = springy_two_dof()
-    two_path = build_fmu(two, d / "two.fmu", n_outputs=2, spring_units={"pin_rotation": "N m/rad"}, mu=0.1, omega=1.0,
-                         model_name="TwoDof")
-    return {"dir": d, "toy": toy_path, "toy_system": brake.system, "disc_d": disc_d, "st_d": st_d,
-            "two": two_path, "two_system": two}
+    two_path = build_fmu(two, d / "two.fmu", n_outputs=2, mu=0.1, omega=1.0, model_name="TwoDof")
+    return {"dir": d, "toy": toy_path, "toy_system": brake.system, "two": two_path, "two_system": two}
 
 
 class Logged:
@@ -191,7 +185,7 @@ def test_variables_units_and_structure(built):
     inputs = [x.name for x in md.modelVariables if x.causality == "input"]
     assert inputs == ["mu", "omega", "fluid"]
     params = [x.name for x in md.modelVariables if x.causality == "parameter"]
-    assert params == ["disc_damping_ratio", "stationary_damping_ratio", "band_low", "band_high"]
+    assert params == ["stationary_damping_ratio", "disc_damping_ratio", "band_low", "band_high"]
     assert v["mu"].unit == "1" and v["omega"].unit == "rad/s" and v["omega"].displayUnit == "rpm"
     assert v["fluid"].unit == "N/m" and float(v["fluid"].start) == 1e7
     assert v["mode[1].sigma"].unit == "1/s" and v["mode[6].frequency"].unit == "Hz"
@@ -223,8 +217,12 @@ def test_slave_has_unique_module_and_no_squeal(built):
             source = z.read(f"resources/{module}.py").decode()
             spec = json.loads(z.read("resources/interface.json"))
             assert "resources/terms.npz" in z.namelist()
+            core = z.read(f"resources/{spec['core_module']}.py").decode()
+            expression = z.read(f"resources/{spec['expression_module']}.py").decode()
+        assert spec["core_module"] == f"{module}_core" and spec["expression_module"] == f"{module}_expression"
+        for text in (source, core, expression):
+            assert not re.search(r"^[ \t]*(import|from)[ \t]+(squeal|fmu)\b", text, re.MULTILINE)
         assert module.startswith("squeal_fmu2_") and spec["module"] == module
-        assert not re.search(r"^[ \t]*(import|from)[ \t]+(squeal|fmu)\b", source, re.MULTILINE)
         names.append(module)
     assert names[0] != names[1]
 
@@ -282,12 +280,15 @@ def test_simulate_with_input_table_matches_library(built):
 
 
 def test_damping_parameters_are_exact(built):
-    """Damping ratios set at initialisation give the brake assembled at those ratios (not only the frozen one)."""
+    """Damping ratios set at initialisation give the brake assembled at those ratios (not only the frozen one):
+    the reference has the modal stationary damping at ratio 0.01 as a given matrix (no ratio parameter) and
+    the disc modes at ratio 0.02 (its nominal value)."""
     xd, xs = 0.02, 0.01
     res = simulate_fmu(unzipped(built["toy"]), stop_time=0.1, output_interval=0.1,
                        start_values={"disc_damping_ratio": xd, "stationary_damping_ratio": xs, "mu": 0.7, "omega": 40.0},
                        output=["mode[1].sigma", "mode[1].frequency", "mode[2].sigma", "max_sigma", "mu"])
-    rebuilt = toy_brake(stationary_ratio=xs, disc_ratio=xd).system
+    rebuilt = toy_brake(stationary_ratio=xs, disc_ratio=xd, explicit=True).system
+    assert STATIONARY_DAMPING not in rebuilt.parameter_names and rebuilt.nominal_values[DISC_DAMPING] == xd
     want = expected_outputs(rebuilt, 0.7, 40.0, band_hz=BAND, n_outputs=N_OUT)
     for row in res:
         for k in ("mode[1].sigma", "mode[1].frequency", "mode[2].sigma", "max_sigma"):
@@ -297,19 +298,21 @@ def test_damping_parameters_are_exact(built):
     assert abs(frozen["max_sigma"] - want["max_sigma"]) > 1.0
 
 
-def test_projected_system_with_damping_terms_is_exact():
-    """Projecting the unit-ratio damping with the basis gives the projection of the brake built at the new ratio."""
-    from squeal.core.damping_terms import with_damping
+def test_projected_system_with_damping_parameters_is_exact():
+    """The projected brake at new damping ratios (0.01, 0.02 against the nominal 0.002, 0.001) equals the
+    projection of the brake assembled at those ratios (modal stationary damping as a given matrix)."""
     from squeal.core.subspace import project_modes
 
-    b0, b1 = toy_brake(0.002, 0.001), toy_brake(0.01, 0.02)
+    b0, b1 = toy_brake(0.002, 0.001), toy_brake(0.01, 0.02, explicit=True)
     p0, p1 = project_modes(b0.system, n_modes=30), project_modes(b1.system, n_modes=30)
-    dd, sd = brake_damping(b0, disc_modes(0.001), p0.basis)
-    assert (dd.ratio, sd.ratio) == (0.001, 0.002)
-    pt = p0.system.point(0.6, 20.0)
-    lam0 = spectrum(with_damping(p0.system, dd, 0.02, sd, 0.01).at(pt)).eigenvalues
-    lam1 = spectrum(p1.system.at(pt)).eigenvalues
+    assert p0.system.nominal_values[DISC_DAMPING] == 0.001 and p0.system.nominal_values[STATIONARY_DAMPING] == 0.002
+    assert STATIONARY_DAMPING not in p1.system.parameter_names
+    lam0 = spectrum(p0.system.at(p0.system.point(0.6, 20.0, {DISC_DAMPING: 0.02, STATIONARY_DAMPING: 0.01}))).eigenvalues
+    lam1 = spectrum(p1.system.at(p1.system.point(0.6, 20.0))).eigenvalues
     assert np.max(np.abs(lam0 - lam1) / np.abs(lam1)) < 1e-12
+    # and the ratios changed the answer
+    lam_nominal = spectrum(p0.system.at(p0.system.point(0.6, 20.0))).eigenvalues
+    assert np.max(np.abs(lam_nominal - lam1) / np.abs(lam1)) > 1e-4
 
 
 def test_outputs_valid_after_initialisation_and_recomputed_only_on_change(built):
@@ -456,8 +459,8 @@ def test_bad_input_in_a_simulation_stops_it_with_the_message(built, capsys):
 def test_numerical_failure_discards_the_step_and_outputs_nan(tmp_path):
     """M = (1 - d mu) I is singular at mu = 1: the step is discarded, the outputs are NaN, a message says why."""
     eye = np.eye(2)
-    system = ParametricSystem(("a", "b"), (Term(eye), Term(-eye, mu_power=1)), (Term(0.1 * eye),),
-                              (Term(np.array([[1e6, 1e5], [1e5, 2e6]])),))
+    system = ParametricSystem(("a", "b"), AffineOperator((eye, -eye), (1.0, FRICTION)),
+                              AffineOperator.single(0.1 * eye), AffineOperator.single(np.array([[1e6, 1e5], [1e5, 2e6]])))
     path = build_fmu(system, tmp_path / "singular.fmu", n_outputs=2, mu=0.2, omega=1.0, model_name="Singular")
     assert validate_fmu(str(path)) == []
     inst = Instance(path, "s", extract(str(path)))
@@ -560,9 +563,8 @@ def test_stiffness_above_its_conditioning_limit_is_refused_as_ill_conditioned(bu
 def centrifugal_two_dof(g=1e8) -> ParametricSystem:
     """2 DOFs with an Omega^2 stiffening term: at |Omega| = 1e4 rad/s (inside omega's range) the
     stiffest mode reaches |lambda| ~ 1e8 against ~1e3 for the soft one, (1e8/1e3)^2 eps/2 ~ 1e-6 > 1e-9."""
-    M = (Term(np.eye(2)),)
-    K = (Term(np.array([[1e6, -1e5], [-1e5, 2e6]])), Term(np.diag([g, 0.0]), omega_power=2))
-    return ParametricSystem(("a", "b"), M, (Term(np.diag([1.0, 2.0])),), K)
+    K = AffineOperator((np.array([[1e6, -1e5], [-1e5, 2e6]]), np.diag([g, 0.0])), (1.0, "Omega ** 2"))
+    return ParametricSystem(("a", "b"), AffineOperator.single(np.eye(2)), AffineOperator.single(np.diag([1.0, 2.0])), K)
 
 
 def test_ill_conditioned_point_is_refused_by_the_check_on_the_assembled_matrices(tmp_path):
@@ -796,14 +798,41 @@ def test_build_refuses_bad_arguments(tmp_path):
         build_fmu(s, tmp_path / "x.zip")
     with pytest.raises(ParameterError, match="model_name"):
         build_fmu(s, tmp_path / "x.fmu", model_name="no spaces")
-    clash = ParametricSystem(s.labels, s.M, s.C, s.K + (Term(np.eye(2), spring="mu"),), (("mu", 1.0),))
-    with pytest.raises(ParameterError, match="collides"):
-        build_fmu(clash, tmp_path / "x.fmu")
-    with pytest.raises(ParameterError, match="unit"):
-        build_fmu(springy_two_dof(), tmp_path / "x.fmu", spring_units={"pin_rotation": "furlong"})
-    with pytest.raises(ParameterError, match="damping ratio"):
-        DampingTerms(1.5)
+    for name in ("omega", "band_low", "n_unstable"):  # the model's Omega is the FMU's omega; omega is taken
+        clash = s.add_terms(K=AffineOperator.single(np.eye(2), name), parameters=(Parameter(name, 1.0, lower=0.0),))
+        with pytest.raises(ParameterError, match=f"parameter name '{name}' collides"):
+            build_fmu(clash, tmp_path / "x.fmu")
+    with pytest.raises(ParameterError, match="unit 'furlong'"):
+        build_fmu(springy_two_dof(pin_unit="furlong"), tmp_path / "x.fmu")
+    # a damping ratio outside [0, 1] is refused by the system's parameter (and by the FMU: test_bad_parameters_are_refused)
+    brake = toy_brake()
+    with pytest.raises(ParameterError, match=r"disc_damping_ratio must be in \[0, 1\] 1 but found 1.5"):
+        brake.system.point(0.3, 5.0, {DISC_DAMPING: 1.5})
+    with pytest.raises(ParameterError, match="stationary_damping_ratio"):
+        brake.system.with_parameters(stationary_damping_ratio=-0.1)
+    # the FMU knows a coefficient by its text only: a text that does not evaluate as the coefficient is refused
+    bad = Expression("2.0 * pin_rotation")
+    bad.text = "3.0 * pin_rotation"
+    tampered = springy_two_dof().add_terms(K=AffineOperator.single(np.eye(2), bad))
+    with pytest.raises(ParameterError, match=r"K term 4: the coefficient's text '3.0 \* pin_rotation' does not read back"):
+        build_fmu(tampered, tmp_path / "x.fmu")
     assert not (tmp_path / "x.fmu").exists()
+
+
+def test_input_max_is_the_parameter_range_or_the_conditioning_limit():
+    """An input's max is the smaller of the parameter's upper bound and k_max; only k_max refuses as ill-conditioned."""
+    from fmu.build import interface
+
+    K = AffineOperator((np.diag([1e5, 0.0]), np.diag([0.0, 1.0])), ("layer", "pin"))
+    system = two_dof().add_terms(K=K, parameters=(Parameter("layer", 1.0, "1", lower=0.0),
+                                                  Parameter("pin", 2e4, "N m/rad", "pin stiffness", 1e3, 5e4)))
+    v = {x["name"]: x for x in interface(system, n_outputs=2, band_hz=BAND, mu=0.1, omega=1.0,
+                                         limits={"layer": 300.0, "pin": 1e9})}
+    assert (v["layer"]["min"], v["layer"]["max"], v["layer"]["max_reason"]) == (0.0, 300.0, "conditioning")
+    assert (v["pin"]["min"], v["pin"]["max"], v["pin"]["max_reason"]) == (1e3, 5e4, None)
+    assert v["pin"]["unit"] == "N.m/rad" and v["pin"]["description"].startswith("pin stiffness (N.m/rad, >= 1000, <= 50000)")
+    v = {x["name"]: x for x in interface(system, n_outputs=2, band_hz=BAND, mu=0.1, omega=1.0, limits={"pin": 3e4})}
+    assert (v["pin"]["max"], v["pin"]["max_reason"]) == (3e4, "conditioning") and v["layer"]["max"] is None
 
 
 def test_rank_modes_orders_by_noise_index_then_frequency():
@@ -853,9 +882,7 @@ def built3(tmp_path_factory):
     pytest.importorskip("pythonfmu3", reason="the FMI 3.0 variant needs pythonfmu3")
     d = tmp_path_factory.mktemp("fmu3")
     brake = toy_brake()
-    disc_d, st_d = brake_damping(brake, disc_modes(0.0))
-    path = build_fmu(brake.system, d / "toy3.fmu", n_outputs=N_OUT, band_hz=BAND, disc_damping=disc_d,
-                     stationary_damping=st_d, spring_units=spring_metadata(brake)[0], mu=0.3, omega=5.0,
+    path = build_fmu(brake.system, d / "toy3.fmu", n_outputs=N_OUT, band_hz=BAND, mu=0.3, omega=5.0,
                      model_name="ToyBrake3", fmi_version=3)
     return {"path": path, "system": brake.system}
 
@@ -922,7 +949,6 @@ def test_build_from_config_freezes_the_projected_model_with_its_damping(tmp_path
     from squeal.model.build import AnalysisModel
     from squeal.model.config import default_config
     from fmu.export import build_from_config
-    from squeal.core.damping_terms import with_damping
     from squeal.core.participation import EnergyPartition
     from squeal.core.subspace import project_modes
 
@@ -941,9 +967,8 @@ def test_build_from_config_freezes_the_projected_model_with_its_damping(tmp_path
     assert float(v["mu"].start) == cfg["analysis"]["friction_coefficient"][0]
     res = simulate_fmu(unzipped(path), stop_time=0.1, output_interval=0.1, start_values={"stationary_damping_ratio": 0.01},
                        output=["mu", "omega", "mode[1].sigma", "mode[2].frequency", "max_sigma"])
-    _, sd = brake_damping(brake, disc_modes(0.0), proj.basis)
-    want = expected_outputs(with_damping(proj.system, stationary_damping=sd, stationary_ratio=0.01), res["mu"][-1],
-                            res["omega"][-1], band_hz=tuple(cfg["analysis"]["band_hz"]), n_outputs=4)
+    want = expected_outputs(proj.system, res["mu"][-1], res["omega"][-1], {STATIONARY_DAMPING: 0.01},
+                            band_hz=tuple(cfg["analysis"]["band_hz"]), n_outputs=4)
     for k in ("mode[1].sigma", "mode[2].frequency", "max_sigma"):
         assert res[k][-1] == pytest.approx(want[k], rel=1e-9)
 

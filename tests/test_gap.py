@@ -208,7 +208,7 @@ def test_pad_stiffness_on_the_coarse_brake(tmp_path, coarse_model):
     from squeal.studies.gap.model import Condition
 
     factor = 0.7
-    pad = base.brake().brake.system.spring_values["pad_modulus"]
+    pad = base.brake().brake.system.nominal_values["pad_modulus"]
     f, _, _, _ = base.spectrum(Condition("assembly_mode"), {"pad_modulus": factor * pad})
     f = f[(f > 500) & (f < 3500)]
     rng = np.random.default_rng(2)
@@ -236,7 +236,7 @@ def test_friction_slope_term_carries_the_clamping_force(coarse_model):
     N = normal_forces(brake, 1e6, area)
     term = velocity_slope_term(brake, N)
     j = N.size
-    diag = np.diag(term.matrix)
+    diag = np.diag(term)
     assert np.allclose(diag[j:2 * j], N) and np.count_nonzero(diag) == j
     pads = np.array(brake.stationary.contacts.pad, dtype=object)[brake.contact_mask]
     for name in set(pads):

@@ -18,7 +18,7 @@ import scipy.linalg
 import scipy.sparse as sps
 
 from squeal.errors import ConfigError, ParameterError
-from squeal.stationary import Contacts, Damping, Nodes, Spring, StationaryModel
+from squeal.stationary import Contacts, Damping, Nodes, StationaryModel, spring
 from squeal.stationary.importing import export_stationary, load_stationary, load_stationary_file, read_abaqus_matrix
 
 LABEL0 = 101  # first node label
@@ -151,7 +151,7 @@ def _hand_model() -> StationaryModel:
     return StationaryModel(
         M,
         K,
-        (Spring("pad, \"inboard\" z", 3.3e6, S, "N/m", "between pads"), Spring("k2", 0.0, np.diag([0, 0, 0, 0, 0, 0, 1.0, 0]), "N m/rad")),
+        (spring("pad_inboard_z", 3.3e6, S, "N/m", "between \"inboard\" pads, z"), spring("k2", 0.0, np.diag([0, 0, 0, 0, 0, 0, 1.0, 0]), "N m/rad")),
         Damping(kind="matrix", matrix=C),
         nodes,
         [7, 7, 7, 9, 9, 9, -1, -1],
@@ -169,7 +169,7 @@ def test_export_import_round_trip_is_exact(tmp_path, block):
     assert toml.name == "stationary.toml"
     assert not [p for p in (tmp_path / "out").iterdir() if p.name.startswith(".tmp")]
     again = load_stationary_file(toml)
-    assert _same(first.mass, again.mass) and _same(first.stiffness, again.stiffness)
+    assert _same(first.mass, again.mass) and _same(first.K0, again.K0)
     assert [(s.name, s.value, s.unit, s.description) for s in first.springs] == [(s.name, s.value, s.unit, s.description) for s in again.springs]
     assert all(_same(a.matrix, b.matrix) for a, b in zip(first.springs, again.springs))
     assert again.damping == first.damping
@@ -186,7 +186,7 @@ def test_export_import_round_trip_is_exact(tmp_path, block):
 def test_round_trip_of_a_model_with_modal_coordinates_and_awkward_names(tmp_path):
     model = _hand_model()
     again = load_stationary_file(export_stationary(model, tmp_path))
-    assert _same(model.mass, again.mass) and _same(model.stiffness, again.stiffness)
+    assert _same(model.mass, again.mass) and _same(model.K0, again.K0)
     assert _same(model.damping.matrix, again.damping.matrix) and again.damping.kind == "matrix"
     assert again.spring_names == model.spring_names and again.name == model.name
     assert again.dof_component == model.dof_component and again.contacts.pad == model.contacts.pad
@@ -201,8 +201,8 @@ def test_xyz_input_gives_the_same_model_as_rtz_input(tmp_path, block):
     cart = load_stationary(_write(tmp_path / "xyz", block, perm=perm), tmp_path / "xyz")
     cyl = load_stationary(_write(tmp_path / "rtz", block, cylindrical=True, perm=perm), tmp_path / "rtz")
     assert cart.dof_direction == cyl.dof_direction and set(cart.dof_direction) == {"r", "theta", "z"}
-    scale = abs(cyl.stiffness).max()
-    assert abs(cart.stiffness - cyl.stiffness).max() < 1e-12 * scale
+    scale = abs(cyl.K0).max()
+    assert abs(cart.K0 - cyl.K0).max() < 1e-12 * scale
     assert abs(cart.mass - cyl.mass).max() < 1e-12 * abs(cyl.mass).max()
     assert abs(cart.spring("tie_x").matrix - cyl.spring("tie_x").matrix).max() < 1e-14
     a, b = _eig(cart), _eig(cyl)
@@ -223,7 +223,7 @@ def test_rotated_stiffness_has_the_rigid_body_modes_in_cylindrical_components(tm
     ux = np.where(d == "r", np.cos(theta), np.where(d == "theta", -np.sin(theta), 0.0))
     # rigid rotation about the disc axis: u_theta = r
     rot = np.where(d == "theta", r, 0.0)
-    K = model.stiffness
+    K = model.K0
     scale = abs(K).max()
     for u in (ux, rot):
         assert np.abs(K @ u).max() < 1e-9 * scale * np.abs(u).max()
@@ -255,7 +255,7 @@ def test_refuses_non_symmetric_stiffness(tmp_path, block):
     # within the tolerance it is accepted and symmetrised
     table["symmetry_tolerance"] = 1e-2
     model = load_stationary(table, tmp_path)
-    assert (model.stiffness != model.stiffness.T).nnz == 0
+    assert (model.K0 != model.K0.T).nnz == 0
 
 
 def test_refuses_mass_that_is_not_positive_definite(tmp_path, block):
@@ -372,7 +372,7 @@ def test_damping_matrix_file(tmp_path, block):
     scipy.io.mmwrite(str(tmp_path / "C.mtx"), C, precision=17, symmetry="general")
     model = load_stationary(table, tmp_path)
     assert model.damping.kind == "matrix"
-    assert abs(model.damping.matrix - (1e-3 * model.mass + 1e-7 * model.stiffness)).max() < 1e-12 * abs(model.damping.matrix).max()
+    assert abs(model.damping.matrix - (1e-3 * model.mass + 1e-7 * model.K0)).max() < 1e-12 * abs(model.damping.matrix).max()
     assert load_stationary(_write(tmp_path / "d", block, springs=False), tmp_path / "d").damping == Damping()  # default: modal 0.1 %
 
 
@@ -432,7 +432,7 @@ def test_abaqus_matrix_input_format(tmp_path, block, triangle):
     assert model.dof_direction == ("r", "theta", "z") * block["labels"].size
     # 16 significant digits in the text: the small eigenvalues move by ~eps * cond
     assert np.allclose(_eig(model), _eig(ref), rtol=1e-8)
-    assert abs(model.stiffness - ref.stiffness).max() < 1e-13 * abs(ref.stiffness).max()
+    assert abs(model.K0 - ref.K0).max() < 1e-13 * abs(ref.K0).max()
     assert np.array_equal(model.contact_dofs()[2], ref.contact_dofs()[2])
 
 
@@ -446,7 +446,7 @@ def test_abaqus_coordinate_format_with_a_dof_map(tmp_path, block):
     assert parsed["kind"] == "coordinate"
     ref = load_stationary(table, folder)
     model = load_stationary({**table, "format": "abaqus", "mass": "job_MASS2.mtx", "stiffness": "job_STIF2.mtx"}, folder)
-    assert abs(model.stiffness - ref.stiffness).max() < 1e-13 * abs(ref.stiffness).max()
+    assert abs(model.K0 - ref.K0).max() < 1e-13 * abs(ref.K0).max()
     assert abs(model.mass - ref.mass).max() < 1e-13 * abs(ref.mass).max()
     with pytest.raises(ConfigError, match="FORMAT=COORDINATE.*give 'dofs'"):
         load_stationary({k: v for k, v in table.items() if k != "dofs"} | {"format": "abaqus", "mass": "job_MASS2.mtx", "stiffness": "job_STIF2.mtx"}, folder)

@@ -16,7 +16,8 @@ PACKAGES = ("squeal", "fmu", "transient")
 #: (layer, module prefixes), lowest first. A prefix covers the module and everything under it.
 LAYERS = (
     ("base", ("squeal.errors", "squeal.checks", "squeal.io", "squeal.textfile", "squeal.progress", "squeal.threads",
-              "squeal.paper", "squeal.distributions", "squeal.measurements", "squeal.plots")),
+              "squeal.paper", "squeal.distributions", "squeal.measurements", "squeal.plots", "squeal.expression",
+              "squeal.affine")),
     ("parts", ("squeal.disc", "squeal.stationary")),
     ("face", ("squeal",)),  # the package's own face: squeal/__init__.py (disc models and errors)
     ("core", ("squeal.core",)),

@@ -296,14 +296,13 @@ def test_damping_ratio_input_equals_a_brake_assembled_at_that_ratio():
 
     from squeal.core.coupling import couple
     from squeal.core.eigen import spectrum
-    from squeal.core.damping_terms import brake_damping
     from squeal.stationary import Damping
     from squeal.stationary.damping import damping_matrix
     from toy import toy_disc, toy_stationary
 
     st, disc = toy_stationary(), toy_disc()
-    brake = couple(st, disc, damping=damping_matrix(st))
-    ev = SystemEvaluator(brake.system, 0.6, 5.0, *brake_damping(brake, disc))
+    brake = couple(st, disc)  # kind 'none': the modal ratio is a parameter at 0
+    ev = SystemEvaluator(brake.system, 0.6, 5.0)
     # (at the built spring values: the modal damping matrix is that of the built model's modes)
     lam = np.sort_complex(ev({"stationary_damping_ratio": 0.02}))
     # the second method: the stationary model given modal damping 0.02 and assembled again

@@ -31,7 +31,7 @@ from squeal.stationary import (
     Contacts,
     Damping,
     Nodes,
-    Spring,
+    spring,
     StationaryModel,
     linsolve,
 )
@@ -87,8 +87,8 @@ def bar_model(nx=8, ny=40, nz=3, r=(0.09, 0.13), y=(-0.08, 0.08), z=(0.006, 0.01
     centre = np.flatnonzero(top & (np.abs(ix - nx / 2) <= 1) & (np.abs(iy - ny / 2) <= 1)) + 1
     pi = [lookup[(c, "z")] for c in centre]
     springs = (
-        Spring("mount", k_mount, sps.csr_matrix((np.ones(len(mi)), (mi, mi)), shape=(n, n)), description="pins to ground"),
-        Spring("piston", k_piston, sps.csr_matrix((np.ones(len(pi)), (pi, pi)), shape=(n, n)), description="piston z"),
+        spring("mount", k_mount, sps.csr_matrix((np.ones(len(mi)), (mi, mi)), shape=(n, n)), description="pins to ground"),
+        spring("piston", k_piston, sps.csr_matrix((np.ones(len(pi)), (pi, pi)), shape=(n, n)), description="piston z"),
     )
     contacts = Contacts(contact, np.ones(contact.size, dtype=int), ("pad_outer",) * contact.size)
     comp = tuple("pad" if abs(yy) <= pad else "calliper" for yy in Y[dof_node - 1])
@@ -194,16 +194,16 @@ def two_blocks(coarse=False, k_z=1e9, k_theta=1e7, k_r=1e7, k_mount=1e8, layer=1
     ctop, wc = face(~on_pad & np.isclose(Z, 0.026))
     mount = columns(ctop, wc, ("r", "theta", "z"), ("1", "rho", "s"), (wc @ R[ctop], wc @ S[ctop]))
 
-    def spring(name, value, G, what):
+    def gspring(name, value, G, what):
         G = sps.csr_matrix(G)
-        return Spring(name, value, (G @ G.T).tocsr(), description=what)
+        return spring(name, value, (G @ G.T).tocsr(), description=what)
 
     springs = (
-        spring("pad_calliper_z", k_z, pair(("z",), ("1", "rho", "s")), "pad top to calliper, z"),
-        spring("pad_calliper_theta", k_theta, pair(("theta",), ("1", "rho")), "pad top to calliper, theta"),
-        spring("pad_calliper_r", k_r, pair(("r",), ("1",)), "pad top to calliper, r"),
-        spring("mount", k_mount, mount, "calliper top to ground"),
-        Spring("layer_factor", layer, KL, unit="1", description="bottom element layer of the pad"),
+        gspring("pad_calliper_z", k_z, pair(("z",), ("1", "rho", "s")), "pad top to calliper, z"),
+        gspring("pad_calliper_theta", k_theta, pair(("theta",), ("1", "rho")), "pad top to calliper, theta"),
+        gspring("pad_calliper_r", k_r, pair(("r",), ("1",)), "pad top to calliper, r"),
+        gspring("mount", k_mount, mount, "calliper top to ground"),
+        spring("layer_factor", layer, KL, unit="1", description="bottom element layer of the pad"),
     )
     step = 0.005 * c
     ix, iy = np.rint((X - 0.09) / step).astype(int), np.rint((Y + 0.03) / step).astype(int)
@@ -360,12 +360,12 @@ def test_reduced_model_labels_and_expansion(bar, which, request):
     assert T.shape == (bar.n, r.n)
     assert np.array_equal(T[res.boundary], np.eye(nb, r.n))
     assert r.full_dof_component == bar.dof_component
-    assert r.full_mass is bar.mass and r.full_stiffness is bar.stiffness
+    assert r.full_mass is bar.mass and r.full_stiffness is bar.K0
     # the reduced matrices are T^T M T and T^T K0 T
     Mt = T.T @ (bar.mass @ T)
-    Kt = T.T @ (bar.stiffness @ T)
+    Kt = T.T @ (bar.K0 @ T)
     assert np.max(np.abs(Mt - r.mass.toarray())) < 1e-9 * np.abs(Mt).max()
-    assert np.max(np.abs(Kt - r.stiffness.toarray())) < 1e-8 * np.abs(Kt).max()
+    assert np.max(np.abs(Kt - r.K0.toarray())) < 1e-8 * np.abs(Kt).max()
     assert np.allclose(r.mass.toarray()[nb + ng :, nb + ng :], np.eye(nq), atol=1e-12)
 
 
@@ -444,11 +444,11 @@ def test_reduction_refusals(small):
         craig_bampton(small, max_spring_rank=-1)
     # a node held by nothing: K_ii is singular
     n = small.n
-    K = small.stiffness.tolil()
+    K = small.K0.tolil()
     k = int(np.setdiff1d(np.arange(n), boundary_dofs(small))[0])
     K[k, :] = 0
     K[:, k] = 0
-    loose = dataclasses.replace(small, stiffness=K.tocsr())
+    loose = dataclasses.replace(small, stiffness=K.tocsr(), parameters=small.springs)
     for solver in ["splu"] + (["pardiso"] if pardiso_available() else []):
         with pytest.raises(ParameterError, match="K_ii"):
             craig_bampton(loose, solver=solver)
@@ -580,9 +580,9 @@ def test_two_blocks_reduced_stiffness_is_k0_plus_separate_terms(blocks, blocks_r
     """K_red(k) = K0_red + sum k_j K_j,red for every term; K0_red = T^T K0 T without the layer."""
     r = blocks_reduced.model
     T = r.expansion
-    assert r.full_stiffness is blocks.stiffness and r.full_mass is blocks.mass
-    K0t = T.T @ (blocks.stiffness @ T)
-    assert np.max(np.abs(K0t - r.stiffness.toarray())) < 1e-8 * np.abs(K0t).max()
+    assert r.full_stiffness is blocks.K0 and r.full_mass is blocks.mass
+    K0t = T.T @ (blocks.K0 @ T)
+    assert np.max(np.abs(K0t - r.K0.toarray())) < 1e-8 * np.abs(K0t).max()
     Mt = T.T @ (blocks.mass @ T)
     assert np.max(np.abs(Mt - r.mass.toarray())) < 1e-9 * np.abs(Mt).max()
     for s_full, s_red in zip(blocks.springs, r.springs):
@@ -642,7 +642,7 @@ def test_springs_on_contact_dofs_stay_exact(small):
     g2 = np.zeros(n)
     g2[c1] = 1.0  # contact only
     G = sps.csr_matrix(np.column_stack([g1, g2]))
-    model = dataclasses.replace(small, springs=small.springs + (Spring("shim", 1e6, (G @ G.T).tocsr()),))
+    model = dataclasses.replace(small, parameters=small.springs + (spring("shim", 1e6, (G @ G.T).tocsr()),))
     res = craig_bampton(model, cutoff_hz=60e3)
     assert res.spring_ranks["shim"] == 2 and res.spring_treatment["shim"] == "generalised"
     assert res.generalised_springs.count("shim") == 1  # the contact-only column needs no g
@@ -752,7 +752,7 @@ def test_modal_damping_refuses_a_large_model(small, monkeypatch):
 
 
 def test_matrix_damping_is_reduced_with_the_basis(small):
-    C0 = (0.5 * small.mass + 1e-6 * small.stiffness).tocsr()
+    C0 = (0.5 * small.mass + 1e-6 * small.K0).tocsr()
     model = dataclasses.replace(small, damping=Damping(kind="matrix", matrix=C0))
     res = craig_bampton(model, cutoff_hz=40e3)
     T = res.model.expansion
@@ -790,7 +790,7 @@ def test_streamed_constraint_modes_equal_the_dense_computation(coarse_streamed, 
     d, s = coarse_dense.model, streamed.model
     assert coarse_dense.n_boundary > 7 * 37
     # the same solves and products in another order of summation: rounding only
-    assert _rel(s.stiffness, d.stiffness) < 1e-10
+    assert _rel(s.K0, d.K0) < 1e-10
     assert _rel(s.mass, d.mass) < 1e-10
     assert _rel(s.expansion, d.expansion) < 1e-10
     for a, b in zip(s.springs, d.springs):
@@ -805,7 +805,7 @@ def test_streamed_reduction_is_the_projection_on_its_basis(coarse_brake, coarse_
     T = res.model.expansion
     # products of 5,910-row columns whose entries differ by up to 1e6: rounding of 1e-16 relative, x 1e3
     assert _rel(res.model.mass, T.T @ (coarse_brake.mass @ T)) < 1e-10
-    assert _rel(res.model.stiffness, T.T @ (coarse_brake.stiffness @ T)) < 1e-10
+    assert _rel(res.model.K0, T.T @ (coarse_brake.K0 @ T)) < 1e-10
     for s_full, s_red in zip(coarse_brake.springs, res.model.springs):
         assert _rel(s_red.matrix, T.T @ (s_full.matrix @ T)) < 1e-10
 
@@ -813,7 +813,7 @@ def test_streamed_reduction_is_the_projection_on_its_basis(coarse_brake, coarse_
 def test_expansion_is_optional_and_the_rest_unchanged(coarse_brake, coarse_dense):
     res = craig_bampton(coarse_brake, cutoff_hz=25e3, keep_expansion=False, block_columns=64)
     assert res.model.expansion is None
-    assert _rel(res.model.stiffness, coarse_dense.model.stiffness) < 1e-10  # rounding, as above
+    assert _rel(res.model.K0, coarse_dense.model.K0) < 1e-10  # rounding, as above
     with pytest.raises(ParameterError, match="block_columns"):
         craig_bampton(coarse_brake, block_columns=0)
 

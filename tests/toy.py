@@ -4,7 +4,7 @@ import numpy as np
 import scipy.sparse as sps
 
 from squeal import AnnularPlate, InnerEdge
-from squeal.stationary import Contacts, Damping, Nodes, Spring, StationaryModel
+from squeal.stationary import Contacts, Damping, Nodes, StationaryModel, spring
 
 
 def toy_stationary(kz=2e7, kt=5e6, kr=5e6, link=3e7, back=4e7, mass=0.02, back_mass=0.3):
@@ -52,7 +52,7 @@ def toy_stationary(kz=2e7, kt=5e6, kr=5e6, link=3e7, back=4e7, mass=0.02, back_m
     Ks[3 * nc + 1, 3 * nc + 1] = 1.0
     nodes = Nodes(ids + back_ids, r + [0.105, 0.105], th + [0.0, 0.0], z + [0.02, -0.02])
     return StationaryModel(
-        M.tocsr(), K.tocsr(), (Spring("fluid", 1e7, Ks.tocsr()),), Damping("none", 0.0), nodes,
+        M.tocsr(), K.tocsr(), (spring("fluid", 1e7, Ks.tocsr()),), Damping("none", 0.0), nodes,
         np.array(dof_node), dof_dir, Contacts(ids, side, pad),
         dof_component=tuple(("pad_outboard" if (i < 3 * 8) else "pad_inboard") for i in range(3 * nc)) + ("backplate_outboard", "backplate_inboard"),
     )

@@ -30,6 +30,8 @@ factors ``Mt(t)`` at every evaluation instead (small models; an independent chec
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import scipy.sparse as sps
 
@@ -125,7 +127,7 @@ class DiscFrame:
         self.Wd = _real("disc stiffness", self.QdH @ np.diag(omega**2) @ self.Qd)
         self.Omega = float(point.omega)
         self.M = _op(stationary.mass, n)
-        self.K = _op(stationary.stiffness_matrix(dict(point.springs)), n)
+        self.K = _op(stationary.stiffness_matrix({k: v for k, v in point.values if k in stationary.spring_names}), n)
         self.C = _op(sps.csr_matrix((n, n)) if damping is None else damping, n)
         if self.C.shape != (n, n):
             raise TransientError(f"damping: expected ({n}, {n}) but found {self.C.shape}")
@@ -474,13 +476,13 @@ class DiscFrameModel(DiscFrame):
             mine = self.matrices(0.0)
         finally:
             self.Omega = saved
-        springs = dict(self.point.springs)
-        mu_s = self.point.direction * self.point.mu
+        at_rest = dataclasses.replace(self.point, omega=0.0)
         Qf = np.eye(self.nxi, dtype=complex)
         Qf[self.se, self.se] = self.Qd
         B = brake.Q.conj().T @ Qf  # xi_sys = B xi_mine (both unitary bases)
         for name, terms, X in zip("MCK", (brake.system.M, brake.system.C, brake.system.K), mine):
-            ref = sum(tm.weight(mu_s, 0.0, springs) * tm.matrix for tm in terms)
+            ref = terms.evaluate(at_rest.parameter_values(), brake.n)
+            ref = ref.toarray() if hasattr(ref, "toarray") else np.asarray(ref)
             ref = B.conj().T @ ref @ B
             scale = max(float(np.max(np.abs(ref))), 1e-300)
             err = float(np.max(np.abs(ref - X))) / scale

@@ -146,7 +146,7 @@ class VerificationResult:
         return "\n".join(rows)
 
     def to_dict(self) -> dict:
-        return {"mu": self.point.mu, "omega": self.point.omega, "springs": dict(self.point.springs),
+        return {"mu": self.point.mu, "omega": self.point.omega, "parameters": dict(self.point.values),
                 "stable": self.stable, "seconds": self.seconds, "notes": list(self.notes),
                 "passed": self.passed(), "modes": [c.to_dict() for c in self.checks]}
 

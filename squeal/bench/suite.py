@@ -27,8 +27,6 @@ from transient import benchmark_expm, verify
 from ..core.minimal import two_dof, two_dof_threshold
 from ..core.eigen import spectrum
 from ..studies.propensity import DaskExecutor, LocalExecutor, SerialExecutor, brake_evaluator, run_propensity, spec_from_config
-from ..model.config import plate_from_config
-from ..core.damping_terms import brake_damping, with_damping
 from ..disc import AnnularPlate, InnerEdge
 from ..disc.axisymmetric import KINDS, TopHatDisc
 from ..core.eigen import solve_standard, spectrum
@@ -132,8 +130,8 @@ def bench_eigen(report):
                   f"max difference / bound {ratio.max():.2f} ({ratio[inband].max():.3f} in band), sqrt(2n) = {np.sqrt(2 * n):.1f}")
     # projected path accuracy in the band, away from the point where its basis was enriched
     lo, hi = 500.0, 10000.0
-    names = list(system.spring_values)
-    new = model.point(0.55, 3.0, {names[0]: 1.3 * system.spring_values[names[0]]} if names else None)
+    names = list(model.brake.stationary.spring_names)
+    new = model.point(0.55, 3.0, {names[0]: 1.3 * system.nominal_values[names[0]]} if names else None)
     report.line("  projected path checked at mu = 0.55, Omega = 3 rad/s" + (f", {names[0]} x 1.3" if names else "")
                 + " (its basis is enriched at mu = 0.7, Omega = 6.2)")
     proj = model.projected.solve(new)
@@ -289,7 +287,7 @@ def bench_propensity(report):
     t0 = time.perf_counter()
     evaluator = brake_evaluator(model, cfg)
     spec = spec_from_config(cfg)  # the built-in example inputs, Table IV bands + 200 Hz
-    report.line(f"  evaluator (projected system + unit-ratio damping terms) {time.perf_counter() - t0:.1f} s; "
+    report.line(f"  evaluator (projected system, damping ratios as parameters) {time.perf_counter() - t0:.1f} s; "
                 f"inputs {', '.join(spec.names)}; {model.projected.basis.shape[1]} projected DOFs")
     # accuracy of a re-evaluation at the paper's lowest pad modulus: (a) against the full solve of
     # the same coupled model (the projection basis alone), (b) against the model rebuilt at that
@@ -308,11 +306,9 @@ def bench_propensity(report):
         n_u = int(np.sum(inb.real > 1e-9 * np.abs(inb))), int(ref.unstable_mask().sum())
         return df, ds, len(i) == len(ref), n_u
 
-    dc = cfg["disc"]
-    disc = plate_from_config(cfg).modes(nodal_circles=dc["nodal_circles"], max_nodal_diameters=dc["max_nodal_diameters"])
-    disc_full, st_full = brake_damping(model.brake, disc)  # the same damping terms, not projected
-    sys_d = with_damping(model.brake.system, disc_full, None, st_full, values["stationary_damping_ratio"])
-    full = spectrum(sys_d.at(sys_d.point(0.7, evaluator.omega, {"pad_modulus": values["pad_modulus"]}))).band(500.0, 10000.0)
+    full_sys = model.brake.system  # the same parameters, not projected
+    at = {k: values[k] for k in ("pad_modulus", "stationary_damping_ratio")}
+    full = spectrum(full_sys.at(full_sys.point(0.7, evaluator.omega, at))).band(500.0, 10000.0)
     df, ds, same_n, _ = errors(full)
     report.target("re-evaluation at pad_modulus 5.4 GPa, damping 0.2 %: projected vs full solve of the coupled model, "
                   "frequency within 0.5 %, sigma within 1 % of the largest |sigma|", df <= 5e-3 and ds <= 1e-2 and same_n,
@@ -410,7 +406,7 @@ def bench_disc(report):
     report.target("all top-hat modes up to 16 kHz", len(modes) > 0 and modes.frequency_hz.max() < f_max,
                   f"{len(modes)} modes, highest {modes.frequency_hz.max():.0f} Hz, {t_ax:.2f} s")
     try:  # the slow test: a 3-D solid (scikit-fem, 20-node hexahedra) of the same disc
-        from ..disc.axisymmetric import solid_3d_comparison
+        from ..disc.solid3d import solid_3d_comparison
 
         t0 = time.perf_counter()
         rows = solid_3d_comparison(disc, families=range(5), band_hz=9000.0, element_size=0.004, sectors=16)

@@ -41,7 +41,7 @@ def run(args) -> int:
         check_output(out / name, "--out")
     say = progress_lines(args.quiet)
     model = build_model(case, projected=True, progress=say)
-    values = model.brake.system.spring_values
+    values = model.brake.system.nominal_values
     defaults = {n: values[n] for n in TABLE3_SPRINGS if n in values and values[n] > 0}
     mu, omega = case.tune_point.mu, case.tune_point.omega
     lo, hi = case.tune_band_hz

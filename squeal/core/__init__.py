@@ -1,11 +1,11 @@
 """The core of squeal: the parametric second-order system, the Eq. 24 coupling and the eigen solve.
 
 * :mod:`.system`: the second-order system M x'' + C x' + K x = 0 and its first-order forms;
-* :mod:`.parametric`: matrices as sums of terms in (d mu)^p Omega^q and the stiffness values;
+* :mod:`.parametric`: M, C, K as affine operators (:mod:`squeal.affine`) in mu, Omega and named parameters;
 * :mod:`.coupling`: the moving-load assembly of Eq. 24 from disc modes and a stationary model;
 * :mod:`.eigen`: the complex eigen solve and the spectrum; :mod:`.subspace`: projection onto real modes;
-* :mod:`.participation`: energy shares of the components; :mod:`.damping_terms`: damping ratios as
-  parameters; :mod:`.friction_law`: the linearised velocity-dependent friction term;
+* :mod:`.participation`: energy shares of the components; :mod:`.ranking`: the FMU's ranked outputs
+  computed by the library; :mod:`.friction_law`: the linearised velocity-dependent friction term;
 * :mod:`.minimal`: the 2-DOF model of the verification ladder.
 
 The core imports the disc and stationary layers and the base utilities, nothing above.

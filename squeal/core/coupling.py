@@ -18,8 +18,19 @@ Conventions follow ``docs/formulation.md`` (sections 'Conventions', 'Friction si
   with the disc blocks (Eq. 20) D_M = I, D_C = diag(2 xi omega + 2 i l Omega),
   D_K = diag(omega^2 - l^2 Omega^2 + 2 i xi omega l Omega) on the y rows and columns.
 
-L = L0 + (d mu) L1 and K = K0 + sum_j k_j K_j, so every matrix is stored as terms in
-``d mu``, Omega, Omega^2 and k_j (:class:`~squeal.core.parametric.ParametricSystem`).
+L = L0 + (d mu) L1 and K = K0 + sum_j k_j K_j, so every matrix is an affine operator
+(:class:`~squeal.affine.AffineOperator`) whose coefficients are products of ``mu * direction(Omega)``,
+``Omega``, ``Omega**2``, the spring names k_j and the damping ratios
+(:class:`~squeal.core.parametric.ParametricSystem`):
+
+* the disc's damping ratio xi, when every disc mode has the same one, is the parameter
+  ``disc_damping_ratio``: terms ``2 omega_m`` in C and ``2 i omega_m l`` Omega in K (Eq. 20 divided
+  by xi);
+* the stationary parts' modal damping ratio (kinds ``modal`` and ``none``, the latter at ratio 0)
+  is ``stationary_damping_ratio``: the term ``L C_1 T`` with C_1 the modal damping at unit ratio
+  (:func:`~squeal.stationary.damping.damping_matrix`); structural damping (``1 + i eta``,
+  eta = 2 ratio) makes it a factor ``1 + 2j stationary_damping_ratio`` on every stationary
+  stiffness term; Rayleigh and matrix damping and an explicitly given C are constant terms.
 
 Real form: pairing the disc modes (k, +l), (k, -l) into cos/sin modes by the unitary
 ``Q = [[1, -i], [1, i]] / sqrt 2`` makes every term real (the physics is real), which halves the
@@ -28,17 +39,24 @@ work of the eigen solve and makes the spectrum exactly closed under conjugation.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sps
 
+from ..affine import AffineOperator, Parameter
 from ..disc.protocol import MODE_KINDS, check_disc_modes
 from ..errors import ParameterError
-from .parametric import ParametricSystem, Term
-from ..stationary.damping import complex_stiffness_factor, damping_matrix
+from ..expression import Expression
+from .parametric import FRICTION, ParametricSystem
+from ..stationary.damping import MODAL_DENSE_LIMIT, damping_matrix
+from ..stationary.model import Damping
 
-__all__ = ["CoupledBrake", "couple", "disc_pairing", "disc_kinds", "KIND_TAGS"]
+#: The damping-ratio parameters of an assembled brake (when the damping is one ratio).
+DISC_DAMPING, STATIONARY_DAMPING = "disc_damping_ratio", "stationary_damping_ratio"
+
+__all__ = ["CoupledBrake", "couple", "disc_pairing", "disc_kinds", "KIND_TAGS", "DISC_DAMPING", "STATIONARY_DAMPING"]
 
 
 def _dense(a) -> np.ndarray:
@@ -117,7 +135,7 @@ class CoupledBrake:
     disc : DiscModes
         The disc model used (e.g. :class:`~squeal.disc.PlateModes`).
     damping : matrix
-        The stationary damping matrix C used (N s/m).
+        The stationary damping matrix C (N s/m) at the nominal damping ratio.
     """
 
     system: ParametricSystem
@@ -160,8 +178,8 @@ def couple(
         ``surface_displacements(r, theta, side) -> (normal, tangential)``, rows: points), e.g.
         :class:`~squeal.disc.PlateModes`; (kind, k, l) unique.
     damping : array_like (n, n) or None
-        The stationary damping matrix C (N s/m). ``None``: formed from
-        ``stationary.damping`` by :func:`squeal.stationary.damping.damping_matrix`.
+        The stationary damping matrix C (N s/m), a constant term. ``None``: from
+        ``stationary.damping`` (a ratio parameter for modal damping, see the module docstring).
     contact_mask : array of bool, optional
         Contacts that touch the disc (e.g. from the static contact analysis); others drop out
         of the coupling and become ordinary DOFs. Default: all.
@@ -170,7 +188,7 @@ def couple(
     real : bool
         Use the real cos/sin disc basis (exact, faster); ``False`` keeps the paper's complex form.
         Structural damping of the stationary model (``Damping(kind="structural")``) multiplies
-        every stationary stiffness term by ``1 + i eta``: the terms then stay complex.
+        every stationary stiffness term by ``1 + i eta``: the system is then complex at every point.
     """
     n = stationary.n
     nc_all = len(stationary.contacts)
@@ -224,18 +242,39 @@ def couple(
         out[sy] = U.conj().T @ (sw[:, None] * X[iw])
         return out
 
-    def terms(A, spring=None) -> list[Term]:
-        AT = _dense(A @ T) if sps.issparse(A) else np.asarray(A) @ T
-        return [Term(rows0(AT), 0, 0, spring), Term(rows1(AT), 1, 0, spring)]
+    def rows(op: AffineOperator) -> AffineOperator:
+        """L A T of every term: L0 A T with the term's coefficient, L1 A T with it times d mu."""
+        mats, coefs = [], []
+        for c, A in op:
+            AT = _dense(A @ T) if sps.issparse(A) else np.asarray(A) @ T
+            mats += [rows0(AT), rows1(AT)]
+            coefs += [c, Expression(FRICTION) * c]
+        return AffineOperator(tuple(mats), tuple(coefs))
 
-    if damping is None:
-        damping = damping_matrix(stationary)
-    C = np.zeros((n, n)) if damping is None else damping
-    # structural (hysteretic) damping: every stationary stiffness term times (1 + i eta), which
-    # is right for the omega > 0 roots the spectrum keeps; the system is then complex in any basis
-    loss = complex_stiffness_factor(stationary) if getattr(stationary, "damping", None) is not None else 1.0
-    if np.shape(C) != (n, n):
-        raise ParameterError(f"damping: expected ({n}, {n}) but found {np.shape(C)}")
+    parameters = list(stationary.parameters)
+    kind = getattr(getattr(stationary, "damping", None), "kind", "none")
+    ratio = float(stationary.damping.ratio) if kind in ("modal", "structural") else 0.0
+    ratio_term = Parameter(STATIONARY_DAMPING, ratio, "1", "damping ratio of the stationary parts' modes"
+                           + (" (structural: eta = 2 ratio)" if kind == "structural" else ""), lower=0.0, upper=1.0)
+    if damping is not None:
+        if np.shape(damping) != (n, n):
+            raise ParameterError(f"damping: expected ({n}, {n}) but found {np.shape(damping)}")
+        C_op = AffineOperator.single(damping)
+    elif kind == "modal" or (kind == "none" and n <= MODAL_DENSE_LIMIT):
+        # modal damping is linear in its ratio: the unit-ratio matrix times the parameter (kind
+        # 'none' at ratio 0: the parameter switches modal damping on)
+        unit = damping_matrix(dataclasses.replace(stationary, damping=Damping("modal", 1.0)))
+        C_op = AffineOperator.single(unit, STATIONARY_DAMPING)
+        parameters.append(ratio_term)
+    else:
+        C = damping_matrix(stationary)
+        C_op = AffineOperator.single(sps.csr_matrix((n, n)) if C is None else C)
+    K_op = stationary.stiffness
+    if kind == "structural" and damping is None:
+        # structural (hysteretic) damping: every stationary stiffness term times (1 + i eta), right
+        # for the omega > 0 roots the spectrum keeps; the system is then complex in any basis
+        K_op = K_op.scaled(Expression(f"1 + 2j * {STATIONARY_DAMPING}"))
+        parameters.append(ratio_term)
 
     omega = np.asarray(disc.omega, dtype=float)
     xi = np.asarray(disc.damping_ratio, dtype=float) * np.ones(N)
@@ -246,19 +285,20 @@ def couple(
         out[sy, sy] = np.diag(values)
         return out
 
-    M_terms = terms(stationary.mass) + [Term(disc_block(np.ones(N)))]
-    C_terms = terms(C) + [Term(disc_block(2 * xi * omega)), Term(disc_block(2j * l), omega_power=1)]
-    def lossy(A):  # no copy of the stiffness when there is no structural loss
-        return A if loss == 1.0 else A * loss
-
-    K_terms = terms(lossy(stationary.stiffness))
-    for s in stationary.springs:
-        K_terms += terms(lossy(s.matrix), spring=s.name)
-    K_terms += [
-        Term(disc_block(omega**2)),
-        Term(disc_block(2j * xi * omega * l), omega_power=1),
-        Term(disc_block(-(l**2)), omega_power=2),
-    ]
+    M_terms = rows(AffineOperator.single(stationary.mass)) + AffineOperator.single(disc_block(np.ones(N)))
+    if N and np.all(xi == xi[0]) and 0.0 <= xi[0] <= 1.0:
+        # one ratio for every disc mode: a parameter (Eq. 20 divided by xi)
+        parameters.append(Parameter(DISC_DAMPING, float(xi[0]), "1", "modal damping ratio of every disc mode",
+                                    lower=0.0, upper=1.0))
+        disc_C = AffineOperator((disc_block(2 * omega), disc_block(2j * l)), (DISC_DAMPING, "Omega"))
+        disc_K = AffineOperator((disc_block(omega**2), disc_block(2j * omega * l), disc_block(-(l**2))),
+                                (1.0, f"{DISC_DAMPING} * Omega", "Omega ** 2"))
+    else:
+        disc_C = AffineOperator((disc_block(2 * xi * omega), disc_block(2j * l)), (1.0, "Omega"))
+        disc_K = AffineOperator((disc_block(omega**2), disc_block(2j * xi * omega * l), disc_block(-(l**2))),
+                                (1.0, "Omega", "Omega ** 2"))
+    C_terms = rows(C_op) + disc_C
+    K_terms = rows(K_op) + disc_K
     pad_names = [stationary.contacts.pad[i] for i in np.flatnonzero(mask)]
     nodes = stationary.contacts.nodes[mask]
     labels = (
@@ -267,18 +307,18 @@ def couple(
         + [f"disc:{KIND_TAGS[t]}({kk},{ll})" for t, kk, ll in zip(kinds, disc.k, disc.l)]
         + [f"{stationary.dof_direction[i]}:{stationary.dof_node[i]}:{i}" for i in io]
     )
-    system = ParametricSystem(tuple(labels), tuple(M_terms), tuple(C_terms), tuple(K_terms),
-                              tuple((s.name, s.value) for s in stationary.springs))
+    system = ParametricSystem(tuple(labels), M_terms, C_terms, K_terms, tuple(parameters))
     Q = np.eye(nxi, dtype=complex)
     if real:
         Q[sy, sy] = disc_pairing(np.asarray(disc.k), np.asarray(disc.l), kinds)
-        system = system.transform(Q, real=loss == 1.0)
+        system = system.transform(Q, real=True)
         labels_real = list(labels)
         for i in range(N):
             col = Q[sy, sy][:, i]
             m = int(np.argmax(np.abs(col)))
             kind = "" if disc.l[m] == 0 else ("c" if np.isrealobj(col[m]) or abs(col[m].imag) < 1e-12 else "s")
             labels_real[2 * j + i] = f"disc:{KIND_TAGS[kinds[m]]}({disc.k[m]},{abs(int(disc.l[m]))}){kind}"
-        system = ParametricSystem(tuple(labels_real), system.M, system.C, system.K, system.springs)
+        system = dataclasses.replace(system, labels=tuple(labels_real))
+    C_used = C_op.evaluate({STATIONARY_DAMPING: ratio}, n)
     return CoupledBrake(system, T, Q, sy, np.asarray(disc.k), np.asarray(disc.l, dtype=int), omega, stationary, mask, profile,
-                        real, disc, C)
+                        real, disc, C_used)

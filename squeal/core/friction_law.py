@@ -18,7 +18,6 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ParameterError
-from .parametric import Term
 from ..stationary.contact import pad_preload
 
 __all__ = ["normal_forces", "velocity_slope_term"]
@@ -33,8 +32,10 @@ def normal_forces(brake, line_pressure: float, piston_area: float) -> np.ndarray
     return pad_preload(brake.stationary, line_pressure, piston_area, brake.contact_mask)
 
 
-def velocity_slope_term(brake, forces: np.ndarray, basis: np.ndarray | None = None) -> Term:
-    """dC/dmu' (N s/m per s/m = N): the unit-slope damping term ``diag(N_j)`` on the pad theta DOFs.
+def velocity_slope_term(brake, forces: np.ndarray, basis: np.ndarray | None = None) -> np.ndarray:
+    """dC/dmu' (N s/m per s/m = N): the unit-slope damping matrix ``diag(N_j)`` on the pad theta DOFs.
+
+    The term of the friction slope mu' (s/m) in C: a term of an affine operator with coefficient mu'.
 
     Parameters
     ----------
@@ -55,4 +56,4 @@ def velocity_slope_term(brake, forces: np.ndarray, basis: np.ndarray | None = No
         C = basis.conj().T @ C @ basis
         if np.iscomplexobj(C) and np.abs(C.imag).max() <= 1e-12 * max(np.abs(C).max(), 1e-300):
             C = np.ascontiguousarray(C.real)
-    return Term(C)
+    return C

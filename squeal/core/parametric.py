@@ -1,48 +1,53 @@
-"""Parametric second-order systems: matrices as sums of terms in mu, Omega and spring values.
+"""Parametric second-order systems: M, C and K as affine operators in named parameters.
 
-The assembled moving-load system (Eq. 24) is linear in the (signed) friction coefficient, at
-most quadratic in the disc speed Omega and linear in every interface stiffness. Keeping those
-pieces as separate terms means a new operating point is a weighted sum of stored matrices,
-never a re-assembly.
+``M(p) = sum_i theta_i(p) M_i`` and likewise C and K (:class:`~squeal.affine.AffineOperator`). The
+assembled moving-load system (Eq. 24) has the parameters
+
+* ``mu`` (friction coefficient, >= 0) and ``Omega`` (disc speed, rad/s), always present: the
+  friction terms carry the coefficient ``mu * direction(Omega)`` (the signed coefficient d mu,
+  d = sign(Omega) with d = +1 at Omega = 0), the speed terms ``Omega`` and ``Omega**2``;
+* every interface spring (N/m, N m/rad; element factors such as ``pad_modulus`` in Pa);
+* ``disc_damping_ratio`` and ``stationary_damping_ratio`` when the damping is a single ratio
+  (modal damping; :mod:`squeal.core.coupling`).
+
+A new operating point is a weighted sum of stored matrices, never a re-assembly.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..affine import AffineOperator, Parameter, parameter_table
 from ..checks import finite
 from ..errors import ParameterError, nearest
 from .system import SecondOrderSystem
 
-__all__ = ["Term", "ParametricSystem", "OperatingPoint"]
+__all__ = ["ParametricSystem", "OperatingPoint", "MU", "OMEGA", "FRICTION", "RESERVED"]
 
-
-@dataclass(frozen=True)
-class Term:
-    """``mu^mu_power * Omega^omega_power * (k_spring or 1) * matrix``."""
-
-    matrix: np.ndarray
-    mu_power: int = 0
-    omega_power: int = 0
-    spring: str | None = None
-
-    def weight(self, mu: float, omega: float, springs: Mapping[str, float]) -> float:
-        w = mu**self.mu_power * omega**self.omega_power
-        if self.spring is not None:
-            w *= springs[self.spring]
-        return w
+#: The parameters every parametric system has: the friction coefficient and the disc speed.
+MU = Parameter("mu", 0.0, "1", "friction coefficient", lower=0.0)
+OMEGA = Parameter("Omega", 0.0, "rad/s", "disc speed (its sign is the direction of sliding)")
+RESERVED = (MU.name, OMEGA.name)
+#: The coefficient of the friction terms of Eq. 24: the signed friction coefficient d mu.
+FRICTION = "mu * direction(Omega)"
 
 
 @dataclass(frozen=True)
 class OperatingPoint:
-    """Friction coefficient mu (>= 0), disc speed omega (rad/s), spring values (N/m, N m/rad)."""
+    """Friction coefficient mu (>= 0), disc speed omega (rad/s) and values of named parameters.
+
+    *values* holds the other parameters of the system (spring stiffnesses in N/m or N m/rad,
+    damping ratios, ...) as ``(name, value)`` pairs; :meth:`ParametricSystem.point` fills in every
+    parameter of the system, so a point it made is complete.
+    """
 
     mu: float
     omega: float
-    springs: tuple[tuple[str, float], ...] = ()
+    values: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self):
         mu = finite("mu", self.mu)
@@ -50,107 +55,135 @@ class OperatingPoint:
             raise ParameterError(f"mu must be >= 0 but found {mu}")
         object.__setattr__(self, "mu", mu)
         object.__setattr__(self, "omega", finite("omega", self.omega))
-        springs = tuple((str(k), finite(f"stiffness '{k}'", v)) for k, v in dict(self.springs).items())
-        for k, v in springs:
-            if v < 0:
-                raise ParameterError(f"stiffness '{k}' must be >= 0 but found {v}")
-        object.__setattr__(self, "springs", springs)
+        values = tuple((str(k), finite(f"parameter '{k}'", v)) for k, v in dict(self.values).items())
+        for k, _ in values:
+            if k in RESERVED:
+                raise ParameterError(f"parameter '{k}' is given by the operating point's mu / omega, not in values")
+        object.__setattr__(self, "values", values)
 
     @property
     def direction(self) -> float:
         """d = sign(Omega): the direction of sliding (+1 at Omega = 0, by convention)."""
         return -1.0 if self.omega < 0 else 1.0
 
+    def parameter_values(self) -> dict[str, float]:
+        """{name: value} of every parameter, ``mu`` and ``Omega`` included (what coefficients are evaluated at)."""
+        return {"mu": self.mu, "Omega": self.omega, **dict(self.values)}
+
 
 @dataclass(frozen=True)
 class ParametricSystem:
-    """M, C, K as sums of :class:`Term`; ``at(point)`` gives a :class:`SecondOrderSystem`.
+    """M, C, K as :class:`~squeal.affine.AffineOperator`; ``at(point)`` gives a :class:`SecondOrderSystem`.
 
-    The friction terms carry ``mu_power = 1`` and are weighted by the signed coefficient
-    ``d mu`` with d = sign(Omega), so that reversing the disc reverses the friction.
+    Parameters
+    ----------
+    labels : tuple of str
+        One per DOF.
+    M, C, K : AffineOperator (or a sequence of (n, n) matrices, each with coefficient 1)
+    parameters : tuple of Parameter
+        The named parameters besides ``mu`` and ``Omega`` (their nominal values, units, ranges);
+        every coefficient may name only these and ``mu``, ``Omega``.
     """
 
     labels: tuple[str, ...]
-    M: tuple[Term, ...]
-    C: tuple[Term, ...]
-    K: tuple[Term, ...]
-    springs: tuple[tuple[str, float], ...] = ()
+    M: AffineOperator
+    C: AffineOperator
+    K: AffineOperator
+    parameters: tuple[Parameter, ...] = ()
 
     def __post_init__(self):
         n = len(self.labels)
+        object.__setattr__(self, "labels", tuple(self.labels))
+        params = tuple(self.parameters)
+        table = parameter_table(params)
+        for name in RESERVED:
+            if name in table:
+                raise ParameterError(f"parameter '{name}' is reserved (the operating point's {name})")
+        object.__setattr__(self, "parameters", params)
         for name in ("M", "C", "K"):
-            for t in getattr(self, name):
-                if np.shape(t.matrix) != (n, n):
-                    raise ParameterError(f"{name} term: expected ({n}, {n}) but found {np.shape(t.matrix)}")
-                if t.spring is not None and t.spring not in dict(self.springs):
-                    raise ParameterError(f"{name} term names unknown spring '{t.spring}'")
+            op = getattr(self, name)
+            if not isinstance(op, AffineOperator):
+                op = AffineOperator(tuple(op))
+                object.__setattr__(self, name, op)
+            op.check_shape(n, name)
+            op.check_parameters(set(table) | set(RESERVED), f"{name} term")
 
     @property
     def n(self) -> int:
         return len(self.labels)
 
     @property
-    def spring_values(self) -> dict[str, float]:
-        return dict(self.springs)
+    def parameter_names(self) -> tuple[str, ...]:
+        return tuple(p.name for p in self.parameters)
 
-    def point(self, mu: float, omega: float, springs: Mapping[str, float] | None = None) -> OperatingPoint:
-        """An :class:`OperatingPoint` with unknown spring names refused (nearest name given)."""
-        values = self.spring_values
-        for name, v in (springs or {}).items():
-            if name not in values:
-                raise ParameterError(f"unknown stiffness '{name}'{nearest(name, values)}; valid: {sorted(values)}")
-            values[name] = v
-        return OperatingPoint(mu, omega, tuple(values.items()))
+    @property
+    def nominal_values(self) -> dict[str, float]:
+        """{name: nominal value} of the named parameters (``mu``, ``Omega`` excluded)."""
+        return {p.name: p.value for p in self.parameters}
 
-    def _sum(self, terms, mu_signed: float, omega: float, springs: Mapping[str, float]) -> np.ndarray:
-        out = None
-        for t in terms:
-            w = t.weight(mu_signed, omega, springs)
-            if w == 0.0:
-                continue
-            out = w * t.matrix if out is None else out + w * t.matrix
-        if out is None:
-            dtype = np.result_type(*[t.matrix for t in terms]) if terms else float
-            out = np.zeros((self.n, self.n), dtype=dtype)
-        return out
+    def parameter(self, name: str) -> Parameter:
+        for p in self.parameters:
+            if p.name == name:
+                return p
+        raise ParameterError(f"unknown parameter '{name}'{nearest(name, self.parameter_names)}; "
+                             f"valid: {sorted(self.parameter_names)}")
 
-    def matrices(self, point: OperatingPoint) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def with_parameters(self, **values: float) -> "ParametricSystem":
+        """A copy with new nominal values (checked against each parameter's range)."""
+        for name in values:
+            self.parameter(name)
+        params = tuple(Parameter(p.name, values.get(p.name, p.value), p.unit, p.description, p.lower, p.upper)
+                       for p in self.parameters)
+        return ParametricSystem(self.labels, self.M, self.C, self.K, params)
+
+    def point(self, mu: float, omega: float, values: Mapping[str, float] | None = None) -> OperatingPoint:
+        """An :class:`OperatingPoint` with every named parameter (nominal unless in *values*).
+
+        Unknown names are refused with the nearest valid name; values outside a parameter's
+        range are refused with the range.
+        """
+        table = {p.name: p for p in self.parameters}
+        out = {p.name: p.value for p in self.parameters}
+        for name, v in (values or {}).items():
+            if name not in table:
+                raise ParameterError(f"unknown parameter '{name}'{nearest(name, table)}; valid: {sorted(table)}")
+            out[name] = table[name].check(v)
+        return OperatingPoint(mu, omega, tuple(out.items()))
+
+    def matrices(self, point: OperatingPoint) -> tuple:
         """(M, C, K) at *point*."""
-        springs = dict(point.springs)
-        mu_s = point.direction * point.mu
-        return tuple(self._sum(getattr(self, name), mu_s, point.omega, springs) for name in ("M", "C", "K"))
+        values = point.parameter_values()
+        return tuple(getattr(self, name).evaluate(values, self.n) for name in ("M", "C", "K"))
 
     def at(self, point: OperatingPoint) -> SecondOrderSystem:
         """The :class:`SecondOrderSystem` at *point*."""
         M, C, K = self.matrices(point)
         return SecondOrderSystem(M, C, K, self.labels)
 
+    def map(self, f, labels=None) -> "ParametricSystem":
+        """Every term mapped by the linear *f* (e.g. a projection), parameters kept."""
+        labels = self.labels if labels is None else tuple(labels)
+        return ParametricSystem(labels, self.M.map(f), self.C.map(f), self.K.map(f), self.parameters)
+
     def project(self, V: np.ndarray, W: np.ndarray | None = None, labels=None) -> "ParametricSystem":
         """Galerkin (``W = V``) or Petrov-Galerkin projection of every term: ``W^H X V``."""
-        W = V if W is None else W
-        WH = W.conj().T
         labels = tuple(labels) if labels is not None else tuple(f"mode {i}" for i in range(V.shape[1]))
-
-        def proj(terms):
-            return tuple(Term(WH @ t.matrix @ V, t.mu_power, t.omega_power, t.spring) for t in terms)
-
-        return ParametricSystem(labels, proj(self.M), proj(self.C), proj(self.K), self.springs)
+        return ParametricSystem(labels, self.M.project(V, W), self.C.project(V, W), self.K.project(V, W),
+                                self.parameters)
 
     def transform(self, Q: np.ndarray, real: bool = False) -> "ParametricSystem":
         """``Q^H X Q`` for a unitary *Q*; with *real*, drop the (rounding-level) imaginary part."""
-        QH = Q.conj().T
+        return ParametricSystem(self.labels, self.M.transform(Q, real), self.C.transform(Q, real),
+                                self.K.transform(Q, real), self.parameters)
 
-        def tr(terms):
-            out = []
-            for t in terms:
-                m = QH @ t.matrix @ Q
-                if real:
-                    scale = max(float(np.abs(m).max()), 1e-300)
-                    if float(np.abs(m.imag).max()) > 1e-9 * scale:
-                        raise ParameterError("transform: the term is not real in the new basis")
-                    m = np.ascontiguousarray(m.real)
-                out.append(Term(m, t.mu_power, t.omega_power, t.spring))
-            return tuple(out)
+    def add_terms(self, M: AffineOperator | None = None, C: AffineOperator | None = None,
+                  K: AffineOperator | None = None, parameters=()) -> "ParametricSystem":
+        """The system with extra terms (and the parameters they name) appended."""
+        empty = AffineOperator(())
+        return ParametricSystem(self.labels, self.M + (M or empty), self.C + (C or empty), self.K + (K or empty),
+                                self.parameters + tuple(parameters))
 
-        return ParametricSystem(self.labels, tr(self.M), tr(self.C), tr(self.K), self.springs)
 
+def finite_range(p: Parameter) -> tuple[float | None, float | None]:
+    """(lower, upper) of *p* with infinite ends as None (for files and the FMU's min/max)."""
+    return (None if math.isinf(p.lower) else p.lower, None if math.isinf(p.upper) else p.upper)

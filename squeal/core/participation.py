@@ -67,7 +67,7 @@ class EnergyPartition:
             self.expansion = st.expansion
         else:
             comp = np.asarray(st.dof_component if st.dof_component is not None else ["stationary"] * st.n)
-            M, K = st.mass, st.stiffness
+            M, K = st.mass, st.K0
             self.expansion = None
         self.M, self.K = M, K
         self.blocks = {c: np.flatnonzero(comp == c) for c in dict.fromkeys(comp.tolist())}

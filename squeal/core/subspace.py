@@ -58,7 +58,7 @@ def project_modes(system: ParametricSystem, *, cutoff_hz: float | None = None, n
     n_modes : int, optional
         Or keep this many lowest modes.
     springs : mapping, optional
-        Spring values at which the basis is computed (default: the system's own).
+        Parameter values (springs, ...) at which the basis is computed (default: the system's nominal values).
     enrich_at : OperatingPoint, optional
         Add the real and imaginary parts of the complex modes at this operating point (full
         solve, modes up to *enrich_hz*) to the basis. The projected problem then reproduces

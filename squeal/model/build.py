@@ -28,7 +28,6 @@ from ..stationary.brake import BrakeGeometry, build_reference_brake
 from ..stationary.model import Damping
 from ..stationary.contact import static_contact
 from ..stationary.reduction import craig_bampton
-from ..stationary.damping import damping_matrix
 
 __all__ = ["AnalysisModel", "OperatingResult", "build_model", "solve_point"]
 
@@ -72,7 +71,7 @@ class OperatingResult:
         return {
             "friction_coefficient": p.mu,
             "omega_rad_s": p.omega,
-            "springs": dict(p.springs),
+            "parameters": dict(p.values),
             "modes": [
                 {
                     "frequency_hz": float(s.frequency_hz[i]),
@@ -154,9 +153,8 @@ def build_model(cfg: dict | Case, *, projected: bool | None = None, progress=Non
     cfg = case.config
     if stationary_from is not None:
         info = {k: v for k, v in stationary_from.info.items() if k not in _ASSEMBLY_INFO}
-        # the same stationary model gives the same damping matrix: reuse it
         return _assemble(case, stationary_from.brake.stationary, stationary_from.brake.contact_mask, info, projected,
-                         progress or (lambda name: None), time.perf_counter(), disc, stationary_from.brake.damping)
+                         progress or (lambda name: None), time.perf_counter(), disc)
     info = {}
     say = progress or (lambda name: None)
     t0 = time.perf_counter()
@@ -203,7 +201,7 @@ def build_model(cfg: dict | Case, *, projected: bool | None = None, progress=Non
     return _assemble(case, stationary, mask, info, projected, say, t0, disc)
 
 
-def _assemble(case, stationary, mask, info, projected, say, t0, disc=None, damping=None) -> AnalysisModel:
+def _assemble(case, stationary, mask, info, projected, say, t0, disc=None) -> AnalysisModel:
     """Disc modes (from ``[disc]`` unless given), Eq. 24 and (optionally) the projection, on a built stationary model."""
     cfg = case.config
     band_hi = case.band_hz[1]
@@ -213,8 +211,7 @@ def _assemble(case, stationary, mask, info, projected, say, t0, disc=None, dampi
     say("assembly of Eq. 24")
     t = time.perf_counter()
 
-    C = damping_matrix(stationary) if damping is None else damping
-    brake = couple(stationary, disc, damping=C, contact_mask=mask)
+    brake = couple(stationary, disc, contact_mask=mask)  # damping ratios become parameters (core.coupling)
     info["coupled_dofs"] = brake.n
     info["disc_modes"] = len(disc)
     info["seconds_assembly"] = time.perf_counter() - t
@@ -241,6 +238,6 @@ def solve_point(model: AnalysisModel, point, band_hz=(0.0, np.inf), *, solver=so
     else:
         s = spectrum(model.brake.system.at(point), solver, point=point)
     s = s.band(*band_hz)
-    springs = dict(point.springs)
+    springs = dict(point.values)
     parts = tuple(model.partition.many(s.eigenvalues, s.vectors, springs)) if len(s) else ()
     return OperatingResult(s, parts)

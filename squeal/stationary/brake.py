@@ -187,7 +187,7 @@ import scipy.sparse as sps
 from ..checks import nonnegative, positive
 from ..errors import ParameterError, nearest
 from . import solid
-from .model import Contacts, Damping, Nodes, Spring, StationaryModel
+from .model import Contacts, Damping, Nodes, SpringTerm, StationaryModel, spring
 from . import reduction
 
 __all__ = [
@@ -710,7 +710,7 @@ def low_rank_factor(matrix, tol: float = 1e-10, max_block: int = 8000):
     return reduction.low_rank_factor(matrix, tol=tol, max_support=max_block)
 
 
-def spring_factor(spring: Spring, tol: float = 1e-10):
+def spring_factor(spring: SpringTerm, tol: float = 1e-10):
     """``(G, w)`` with ``spring.matrix ~= G diag(w) G^T`` (:func:`low_rank_factor` of its matrix)."""
     return low_rank_factor(spring.matrix, tol)
 
@@ -1204,15 +1204,15 @@ def build_reference_brake(
         A = A[free][:, free].tocsr()
         return (0.5 * (A + A.T)).tocsr()  # exactly symmetric (the rotations leave rounding asymmetry)
 
-    spring_terms = [Spring("friction_layer_factor", factor, restrict(K_layer), unit="1",
+    spring_terms = [spring("friction_layer_factor", factor, restrict(K_layer), unit="1",
                            description="friction-layer elements at unit modulus factor (Table III, first row)"),
-                    Spring("pad_modulus", pad_modulus, restrict(K_pad), unit="Pa",
+                    spring("pad_modulus", pad_modulus, restrict(K_pad), unit="Pa",
                            description="friction-material elements per pascal of in-plane modulus (E_z/E fixed)")]
     factors = {}
     for name, (iface, dirs, fields) in _SPRING_LAYOUT.items():
         G = _spring_factor_columns(m.interfaces[iface], dirs, fields, n_full)
         factors[name] = G[free].tocsc()
-        spring_terms.append(Spring(name, values[name], restrict(G @ G.T), unit="N/m",
+        spring_terms.append(spring(name, values[name], restrict(G @ G.T), unit="N/m",
                                    description=_SPRING_DESCRIPTIONS[name]))
 
     node_ids = np.nonzero(free_node)[0]
@@ -1223,7 +1223,7 @@ def build_reference_brake(
     contacts = Contacts(m.contact_nodes, m.contact_side, m.contact_pad)
     size_name = mesh if isinstance(mesh, str) else f"{1e3 * float(mesh):g}mm"
     model = StationaryModel(
-        mass=restrict(M), stiffness=restrict(K_rest), springs=tuple(spring_terms), damping=damping,
+        mass=restrict(M), stiffness=restrict(K_rest), parameters=tuple(spring_terms), damping=damping,
         nodes=nodes, dof_node=dof_node, dof_direction=dof_direction, contacts=contacts,
         dof_component=dof_component, name=f"reference_brake({size_name})",
     )

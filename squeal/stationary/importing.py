@@ -103,7 +103,7 @@ from ..checks import ENTRY_RATIO_LIMIT, stiffness_scale
 from ..errors import ConfigError, ParameterError, nearest
 from .linsolve import positive_definite
 from ..textfile import read_text
-from .model import Contacts, Damping, Nodes, Spring, StationaryModel
+from .model import Contacts, Damping, Nodes, StationaryModel, spring
 import warnings
 from ..textfile import check_text_bytes
 
@@ -849,7 +849,7 @@ def load_stationary(config_table: Mapping, base_dir, *, solver="auto", where: st
     springs = []
     for sname, s in springs_cfg.items():
         Kj = load(spring_files[sname], f"spring '{sname}'")
-        springs.append(Spring(str(sname), float(s["value"]), Kj, s.get("unit", "N/m"), s.get("description", "")))
+        springs.append(spring(str(sname), float(s["value"]), Kj, s.get("unit", "N/m"), s.get("description", "")))
 
     if damping_cfg is None:
         damping = Damping()
@@ -870,7 +870,7 @@ def load_stationary(config_table: Mapping, base_dir, *, solver="auto", where: st
     model = StationaryModel(
         mass=M,
         stiffness=K,
-        springs=tuple(springs),
+        parameters=tuple(springs),
         damping=damping,
         nodes=nodes,
         dof_node=dof_node,
@@ -977,7 +977,7 @@ def export_stationary(model: StationaryModel, directory) -> Path:
     directory.mkdir(parents=True, exist_ok=True)
     files: dict[str, bytes] = {}
     files["M.mtx"] = _mm_bytes(model.mass)
-    files["K.mtx"] = _mm_bytes(model.stiffness)
+    files["K.mtx"] = _mm_bytes(model.K0)
     spring_files = {}
     used = {"M", "K", "C"}
     for s in model.springs:

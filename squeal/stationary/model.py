@@ -1,9 +1,11 @@
 """The stationary model: pads, calliper, carrier, pins, piston as sparse M, K with named springs.
 
-``K = K0 + sum_j k_j K_j``: every interface spring is kept as a separate unit-stiffness term so
-that a new stiffness value changes K exactly without rebuilding anything (Eq. 11 with the
-spring terms of Table III split out). The same object holds a full finite-element model and its
-Craig-Bampton reduction (then some DOFs are modal coordinates, direction ``"q"``).
+``K(p) = K0 + sum_j k_j K_j`` is an affine operator (:class:`~squeal.affine.AffineOperator`): every
+interface spring is a term with the spring's name as its coefficient, so that a new stiffness
+value changes K exactly without rebuilding anything (Eq. 11 with the spring terms of Table III
+split out); the springs' values, units and meanings are :class:`~squeal.affine.Parameter`. The
+same object holds a full finite-element model and its Craig-Bampton reduction (then some DOFs are
+modal coordinates, direction ``"q"``).
 """
 
 from __future__ import annotations
@@ -11,15 +13,21 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sps
 
-from ..checks import STIFFNESS_RATIO_LIMIT, nonnegative, square, stiffness_scale
-from ..errors import ParameterError, nearest
 import scipy.sparse.linalg as spla
 
-__all__ = ["Spring", "Damping", "Nodes", "Contacts", "StationaryModel", "DIRECTIONS"]
+from ..affine import AffineOperator, Parameter
+from ..checks import STIFFNESS_RATIO_LIMIT, nonnegative, square, stiffness_scale
+from ..errors import ParameterError, nearest
+
+__all__ = ["SpringTerm", "spring", "stiffness_terms", "Damping", "Nodes", "Contacts", "StationaryModel", "DIRECTIONS", "SPRING_UNITS"]
+
+#: Units of spring-like parameters: stiffnesses, and factors on element moduli (a modulus in Pa, a factor 1).
+SPRING_UNITS = ("N/m", "N m/rad", "Pa", "1")
 
 #: DOF directions: cylindrical displacements about the disc axis, or a generalised coordinate.
 DIRECTIONS = ("r", "theta", "z", "q")
@@ -38,33 +46,60 @@ def _check_symmetric(name: str, a: sps.csr_matrix, rtol: float = 1e-9) -> None:
         raise ParameterError(f"{name} is not symmetric: max |A - A^T| = {diff:.3g} > {rtol:g} * max |A| = {rtol * scale:.3g}")
 
 
-@dataclass(frozen=True)
-class Spring:
-    """A named interface spring: its value times a unit-stiffness matrix adds to K.
+class SpringTerm(NamedTuple):
+    """One named spring of a stationary model: its parameter and its term of the stiffness operator.
+
+    A view (what :attr:`StationaryModel.springs` and :meth:`StationaryModel.spring` return, and
+    what :func:`spring` makes for a constructor); the model keeps the operator and the parameters.
+    """
+
+    parameter: Parameter
+    matrix: sps.csr_matrix
+
+    @property
+    def name(self) -> str:
+        return self.parameter.name
+
+    @property
+    def value(self) -> float:
+        return self.parameter.value
+
+    @property
+    def unit(self) -> str:
+        return self.parameter.unit
+
+    @property
+    def description(self) -> str:
+        return self.parameter.description
+
+
+def spring(name: str, value: float, matrix, unit: str = "N/m", description: str = "") -> SpringTerm:
+    """A named interface spring: its :class:`~squeal.affine.Parameter` and unit-stiffness matrix K_j.
 
     Parameters
     ----------
     name : str
-        E.g. ``"brake_fluid"``, ``"piston_backplate_z"``.
+        An identifier, e.g. ``"brake_fluid"``, ``"piston_backplate_z"``.
     value : float
-        Stiffness in *unit* (N/m or N m/rad), >= 0.
+        Stiffness in *unit* (N/m or N m/rad; Pa for a modulus, 1 for a factor), >= 0.
     matrix : sparse (n, n)
         K_j, the stiffness matrix of the spring at unit value (symmetric, positive semi-definite).
     unit : str
-        ``"N/m"`` or ``"N m/rad"``.
+        One of :data:`SPRING_UNITS`.
     description : str
         What it connects.
     """
+    value = nonnegative(f"spring '{name}'", value)
+    if unit not in SPRING_UNITS:
+        raise ParameterError(f"spring '{name}': unit '{unit}' is not one of {SPRING_UNITS}{nearest(unit, SPRING_UNITS)}")
+    return SpringTerm(Parameter(name, value, unit, description, lower=0.0), _csr(f"spring '{name}' matrix", matrix))
 
-    name: str
-    value: float
-    matrix: sps.csr_matrix
-    unit: str = "N/m"
-    description: str = ""
 
-    def __post_init__(self):
-        object.__setattr__(self, "value", nonnegative(f"spring '{self.name}'", self.value))
-        object.__setattr__(self, "matrix", _csr(f"spring '{self.name}' matrix", self.matrix))
+def stiffness_terms(K0, springs=()) -> tuple[AffineOperator, tuple[Parameter, ...]]:
+    """(``K0 + sum_j k_j K_j`` as an affine operator, the springs' parameters) from :class:`SpringTerm` s."""
+    springs = tuple(springs)
+    op = AffineOperator((_csr("stiffness", K0),) + tuple(m for _, m in springs), (1.0,) + tuple(p.name for p, _ in springs))
+    return op, tuple(p for p, _ in springs)
 
 
 @dataclass(frozen=True)
@@ -166,10 +201,14 @@ class StationaryModel:
     ----------
     mass : sparse (n, n)
         M (kg), symmetric positive definite.
-    stiffness : sparse (n, n)
-        K0 (N/m): everything except the named springs.
-    springs : tuple of Spring
-        Named interface springs; K = K0 + sum value_j matrix_j.
+    stiffness : AffineOperator or sparse (n, n)
+        K(p) = K0 + sum_j k_j K_j (N/m): the constant term K0 (coefficient 1) and one term per
+        named spring with the spring's name as its coefficient (:func:`stiffness_terms`); a sparse
+        matrix is K0 alone.
+    parameters : tuple of Parameter, or of SpringTerm
+        The springs: nominal value, unit, description. Given as :class:`SpringTerm` s (made by
+        :func:`spring`), the stiffness operator is built from the constant part of *stiffness*
+        (K0) and their matrices (:func:`stiffness_terms`).
     damping : Damping
     nodes : Nodes
     dof_node : ndarray of int, (n,)
@@ -193,8 +232,8 @@ class StationaryModel:
     """
 
     mass: sps.csr_matrix
-    stiffness: sps.csr_matrix
-    springs: tuple[Spring, ...]
+    stiffness: AffineOperator
+    parameters: tuple[Parameter, ...]
     damping: Damping
     nodes: Nodes
     dof_node: np.ndarray
@@ -212,18 +251,33 @@ class StationaryModel:
     def __post_init__(self):
         M = _csr("mass", self.mass)
         n = M.shape[0]
-        K = _csr("stiffness", self.stiffness, n)
         _check_symmetric("mass", M)
-        _check_symmetric("stiffness", K)
         object.__setattr__(self, "mass", M)
-        object.__setattr__(self, "stiffness", K)
-        springs = tuple(self.springs)
-        names = [s.name for s in springs]
+        op = self.stiffness if isinstance(self.stiffness, AffineOperator) else AffineOperator.single(self.stiffness)
+        params = tuple(self.parameters)
+        if any(isinstance(p, SpringTerm) for p in params):
+            if not all(isinstance(p, SpringTerm) for p in params):
+                raise ParameterError("parameters: give either Parameters (with a stiffness operator) or SpringTerms")
+            constant = [A for c, A in op if c.is_constant]
+            if len(constant) != 1:
+                raise ParameterError("the stationary stiffness needs exactly one constant term K0")
+            op, params = stiffness_terms(constant[0], params)
+        names = [p.name for p in params]
         if len(set(names)) != len(names):
             raise ParameterError(f"springs: duplicate names in {names}")
-        for s in springs:
-            square(f"spring '{s.name}' matrix", s.matrix, n)
-        object.__setattr__(self, "springs", springs)
+        op = op.map(lambda A: _csr("stiffness term", A, n))
+        for c, A in op:
+            if not (c.is_constant or c.text in names):
+                raise ParameterError(f"stiffness term '{c}': a stationary stiffness term is K0 (coefficient 1) or a "
+                                     f"spring's unit term (coefficient: its name, one of {names})")
+            _check_symmetric("stiffness" if c.is_constant else f"spring '{c}' matrix", A)
+        if [c.value for c in op.coefficients if c.is_constant] != [1.0]:
+            raise ParameterError("the stationary stiffness needs exactly one constant term K0, with coefficient 1")
+        for name in names:
+            if sum(1 for c in op.coefficients if c.text == name) != 1:
+                raise ParameterError(f"spring '{name}' needs exactly one stiffness term with coefficient '{name}'")
+        object.__setattr__(self, "stiffness", op)
+        object.__setattr__(self, "parameters", params)
         dof_node = np.asarray(self.dof_node, dtype=int)
         if dof_node.shape != (n,):
             raise ParameterError(f"dof_node: expected ({n},) but found {dof_node.shape}")
@@ -276,13 +330,33 @@ class StationaryModel:
 
     @property
     def spring_names(self) -> tuple[str, ...]:
-        return tuple(s.name for s in self.springs)
+        return tuple(p.name for p in self.parameters)
 
-    def spring(self, name: str) -> Spring:
-        for s in self.springs:
-            if s.name == name:
-                return s
+    @property
+    def K0(self) -> sps.csr_matrix:
+        """The constant part of K (everything except the named springs), N/m."""
+        return next(A for c, A in self.stiffness if c.is_constant)
+
+    def spring(self, name: str) -> SpringTerm:
+        """The spring *name* (its parameter: value, unit, description; and its matrix K_j)."""
+        for p in self.parameters:
+            if p.name == name:
+                return SpringTerm(p, self.stiffness.component(name))
         raise ParameterError(f"unknown stiffness '{name}'{nearest(name, self.spring_names)}; valid: {list(self.spring_names)}")
+
+    def spring_matrix(self, name: str) -> sps.csr_matrix:
+        """K_j: the unit-stiffness matrix of the spring *name*."""
+        self.spring(name)
+        return self.stiffness.component(name)
+
+    @property
+    def springs(self) -> tuple[SpringTerm, ...]:
+        """(Parameter, K_j) of every named spring, in order."""
+        return tuple(SpringTerm(p, self.stiffness.component(p.name)) for p in self.parameters)
+
+    @property
+    def spring_values(self) -> dict[str, float]:
+        return {p.name: p.value for p in self.parameters}
 
     # ------------------------------------------------------------------ matrices
     def stiffness_matrix(self, values: Mapping[str, float] | None = None) -> sps.csr_matrix:
@@ -290,11 +364,11 @@ class StationaryModel:
         values = dict(values or {})
         for name in values:
             self.spring(name)
-        K = self.stiffness.copy()
-        for s in self.springs:
-            k = nonnegative(f"stiffness '{s.name}'", values.get(s.name, s.value))
-            if k:
-                K = K + k * s.matrix
+        w = {p.name: nonnegative(f"stiffness '{p.name}'", values.get(p.name, p.value)) for p in self.parameters}
+        K = self.K0
+        for p, A in self.springs:
+            if w[p.name]:
+                K = K + w[p.name] * A
         return K.tocsr()
 
     def check_spring_values(self, where: str = "stationary model", values: Mapping[str, float] | None = None) -> None:
@@ -305,13 +379,13 @@ class StationaryModel:
         assembled problem loses its meaning (a spring of 1e300 N/m leaves no mode in the band).
         *where* names the file and key for the message.
         """
-        scale = stiffness_scale(self.stiffness)
+        scale = stiffness_scale(self.K0)
         if scale == 0.0:
             return
         values = dict(values or {})
-        for s in self.springs:
+        for s, A in self.springs:
             k = float(values.get(s.name, s.value))
-            top = k * (float(abs(s.matrix).max()) if s.matrix.nnz else 0.0)
+            top = k * (float(abs(A).max()) if A.nnz else 0.0)
             if top > STIFFNESS_RATIO_LIMIT * scale:
                 raise ParameterError(
                     f"{where}: spring '{s.name}' = {k:g} {s.unit} gives stiffness entries {top:.3g}, above {STIFFNESS_RATIO_LIMIT:.3g} "
@@ -366,5 +440,5 @@ class StationaryModel:
         """A copy with new spring values (N/m or N m/rad), nothing re-assembled."""
         for name in values:
             self.spring(name)
-        springs = tuple(dataclasses.replace(s, value=values.get(s.name, s.value)) for s in self.springs)
-        return dataclasses.replace(self, springs=springs)
+        params = tuple(dataclasses.replace(p, value=values.get(p.name, p.value)) for p in self.parameters)
+        return dataclasses.replace(self, parameters=params)

@@ -121,7 +121,7 @@ from ..checks import positive
 from ..errors import ParameterError, nearest
 from .damping import complex_stiffness_factor, damping_matrix
 from .linsolve import factorize, pardiso_available
-from .model import Damping, Spring, StationaryModel
+from .model import Damping, StationaryModel, spring
 from .linsolve import Factorization
 
 __all__ = [
@@ -1016,7 +1016,7 @@ def craig_bampton(
         cut = positive("cutoff_hz", cutoff_hz) if cutoff_hz is not None else positive("cutoff_factor", cutoff_factor) * positive("band_top_hz", band_top_hz)
 
     n = model.n
-    K0 = sps.csr_matrix(model.stiffness)
+    K0 = sps.csr_matrix(model.K0)
     M = sps.csr_matrix(model.mass)
     generalised = boundary_springs == "generalised"
     if isinstance(physical_springs, str):
@@ -1185,13 +1185,13 @@ def craig_bampton(
                 Sred = sps.block_diag([Sbb, sps.csr_matrix((nred - phys.size, nred - phys.size))], format="csr")
             else:
                 Sred = sps.csr_matrix(proj_red[s.name])
-            springs.append(Spring(s.name, s.value, Sred, s.unit, s.description))
+            springs.append(spring(s.name, s.value, Sred, s.unit, s.description))
     else:
         for s in model.springs:
             Sbb = sps.csr_matrix(s.matrix)[b][:, b]
             ranks[s.name] = int(_nonzero_dofs(s.matrix).size)
             Sred = sps.block_diag([Sbb, sps.csr_matrix((nq, nq))], format="csr")
-            springs.append(Spring(s.name, s.value, Sred, s.unit, s.description))
+            springs.append(spring(s.name, s.value, Sred, s.unit, s.description))
 
     T = None
     if keep_expansion or model.damping.kind == "matrix":
@@ -1218,7 +1218,7 @@ def craig_bampton(
     reduced = StationaryModel(
         mass=Mred,
         stiffness=Kred,
-        springs=tuple(springs),
+        parameters=tuple(springs),
         damping=damping,
         nodes=model.nodes,
         dof_node=np.concatenate([model.dof_node[phys], -np.ones(ng + nq, dtype=int)]),
@@ -1228,7 +1228,7 @@ def craig_bampton(
         expansion=T if keep_expansion else None,
         full_dof_component=model.dof_component,
         full_mass=model.mass,
-        full_stiffness=model.stiffness,
+        full_stiffness=model.K0,
         full_springs=tuple((s.name, s.matrix) for s in projected) if keep_expansion else (),
         name=f"{model.name} (Craig-Bampton)",
     )

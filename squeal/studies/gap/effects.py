@@ -46,7 +46,7 @@ Brake level (assembly modal tests and squeal rows, on ``build_model(cfg, project
 
 * ``pad_stiffness``: the ``pad_modulus`` term (Pa) times a factor in [0.3, 3] (log); absent 1.
 * ``damping``: the modal damping ratio of the stationary parts through the unit-ratio terms of
-  :func:`squeal.core.damping_terms.stationary_damping_terms` (log, 1e-4 to 0.05); absent: the configured ratio.
+  the parameter ``stationary_damping_ratio`` of the coupled system (log, 1e-4 to 0.05); absent: the configured ratio.
   Tried when the data hold squeal rows or measured decay rates (``sigma_per_s`` of assembly modes).
 * ``friction_velocity_slope``: mu(v) = mu0 + mu' (v - v0), the damping term of
   :mod:`squeal.core.friction_law` with the static normal forces p A / (nodes per pad) at the row's
@@ -201,7 +201,7 @@ class Effect:
         if self.name == "in_plane_modes":
             return {"disc_in_plane_factor": v}
         if self.name == "pad_stiffness":
-            springs = ctx.model.brake().brake.system.spring_values
+            springs = ctx.model.brake().brake.system.nominal_values
             if "pad_modulus" not in springs:
                 raise ParameterError("pad_stiffness needs the reference brake's 'pad_modulus' term; the model has "
                                      f"only {sorted(springs)}")

@@ -35,13 +35,11 @@ from ...model.case import Case, as_case
 from ...disc import CombinedModes, InnerEdge
 from ...disc.mindlin import MindlinPlate
 from ...disc.inplane import InPlaneDisc
-from ...core.damping_terms import stationary_damping_terms
+from ...affine import AffineOperator, Parameter
+from ...core.coupling import STATIONARY_DAMPING
 from ...core.friction_law import normal_forces, velocity_slope_term
 from ...stationary.brake import BrakeGeometry
-from ...core.parametric import Term
 from ...core.eigen import spectrum
-from ...core.damping_terms import with_damping
-from ...core.parametric import ParametricSystem
 from .discfreq import family_frequencies
 from ...errors import ConfigError
 from ...core.coupling import disc_kinds
@@ -337,34 +335,48 @@ class GapModel:
             modes = CombinedModes((modes, dataclasses.replace(ip, omega=float(changes["disc_in_plane_factor"]) * ip.omega)))
         return modes
 
-    def unit_terms(self, name: str, disc: tuple = ()):
-        """Projected unit terms of the brake-level effects (built once per disc variant): see :mod:`squeal.studies.gap.effects`."""
-        key = (name, tuple(disc))
+    #: The brake-level changes as parameters of the projected system: change -> (parameter, its value when absent).
+    BRAKE_PARAMETERS = {"pad_modulus": "pad_modulus", "stationary_damping": STATIONARY_DAMPING,
+                        "friction_slope": "friction_slope", "gyroscopic": "gyroscopic"}
+
+    def system(self, disc: tuple = (), names: tuple = ()):
+        """The projected system of the :meth:`variant` brake with the terms of the brake-level changes *names*.
+
+        ``friction_slope`` adds the C term ``mu' diag(N_j) p / p0`` (:func:`velocity_slope_term`;
+        parameters ``friction_slope`` in s/m and ``line_pressure`` in Pa, p0 the configured line
+        pressure the static forces N_j were computed at), ``gyroscopic`` the K term ``g Omega^2 D``
+        with the Southwell coefficients D (parameter ``gyroscopic``, dimensionless); both 0 when
+        absent. Pad modulus and stationary damping ratio are parameters of the system already.
+        Built once per disc variant and set of changes.
+        """
+        key = (tuple(disc), tuple(sorted(set(names) & {"friction_slope", "gyroscopic"})))
         if key in self._terms:
             return self._terms[key]
         model = self.variant(disc)
         V = model.projected.basis
         brake = model.brake
-        if name == "stationary_damping":
-            term = stationary_damping_terms(brake, brake.disc, V)
-            if term is None:
-                raise ParameterError("the damping effect needs modal stationary damping (found "
-                                     f"'{brake.stationary.damping.kind}')")
-        elif name == "friction_slope":
+        system = model.projected.system
+        if "stationary_damping" in names and STATIONARY_DAMPING not in system.parameter_names:
+            raise ParameterError("the damping effect needs modal stationary damping (found "
+                                 f"'{brake.stationary.damping.kind}')")
+        if "friction_slope" in key[1]:
             area = math.pi * BrakeGeometry().piston_radius ** 2
-            forces = normal_forces(brake, self.cfg["contact"]["line_pressure_pa"], area)
-            term = (velocity_slope_term(brake, forces, V), self.cfg["contact"]["line_pressure_pa"])
-        elif name == "gyroscopic":
+            p0 = float(self.cfg["contact"]["line_pressure_pa"])
+            forces = normal_forces(brake, p0, area)
+            system = system.add_terms(
+                C=AffineOperator.single(velocity_slope_term(brake, forces, V), f"friction_slope * line_pressure / {p0!r}"),
+                parameters=(Parameter("friction_slope", 0.0, "s/m", "slope of the friction coefficient with sliding speed"),
+                            Parameter("line_pressure", 0.0, "Pa", "brake line pressure", lower=0.0)))
+        if "gyroscopic" in key[1]:
             n = brake.n
             D = np.zeros((n, n))
             sy = brake.disc_slice
             # the same coefficient for +-l: the real form stays real
             D[sy, sy] = np.diag(southwell_coefficients(self.plate, brake.disc))
-            term = Term(V.T @ D @ V, omega_power=2)
-        else:
-            raise ParameterError(f"unknown unit term '{name}'")
-        self._terms[key] = term
-        return term
+            system = system.add_terms(K=AffineOperator.single(V.T @ D @ V, "gyroscopic * Omega ** 2"),
+                                      parameters=(Parameter("gyroscopic", 0.0, "1", "scale of the spin stiffening"),))
+        self._terms[key] = system
+        return system
 
     def spectrum(self, cond: Condition, changes: dict, participation: bool = False):
         """Brake modes at a condition with term changes, ascending in frequency (cached per model).
@@ -391,32 +403,17 @@ class GapModel:
         disc = tuple(sorted((k, float(v)) for k, v in changes.items() if k in DISC_CHANGES))
         model = self.variant(disc)
         ps = model.projected
-        system = ps.system
-        springs = {}
-        C_extra, K_extra = [], []
+        values = {}
         for name, value in changes.items():
             if name in DISC_CHANGES:
                 continue
-            if name == "pad_modulus":
-                springs["pad_modulus"] = float(value)
-            elif name == "stationary_damping":
-                system = with_damping(system, stationary_damping=self.unit_terms("stationary_damping", disc),
-                                      stationary_ratio=float(value))
-            elif name == "friction_slope":
-                term, p0 = self.unit_terms("friction_slope", disc)
-                scale = float(value) * cond.pressure / p0 if cond.kind == "squeal" else 0.0
-                if scale != 0.0:
-                    C_extra.append(dataclasses.replace(term, matrix=scale * term.matrix))
-            elif name == "gyroscopic":
-                term = self.unit_terms("gyroscopic", disc)
-                if float(value) != 0.0:
-                    K_extra.append(dataclasses.replace(term, matrix=float(value) * term.matrix))
-            else:
+            if name not in self.BRAKE_PARAMETERS:
                 raise ParameterError(f"unknown brake change '{name}'")
-        if C_extra or K_extra:
-            system = ParametricSystem(system.labels, system.M, system.C + tuple(C_extra), system.K + tuple(K_extra),
-                                      system.springs)
-        point = system.point(cond.mu, cond.omega, springs or None)
+            values[self.BRAKE_PARAMETERS[name]] = float(value)
+            if name == "friction_slope":
+                values["line_pressure"] = cond.pressure if cond.kind == "squeal" else 0.0
+        system = self.system(disc, tuple(changes))
+        point = system.point(cond.mu, cond.omega, values or None)
         if participation:
             s = spectrum(system.at(point), point=point)
             X = ps.basis @ s.vectors
@@ -430,7 +427,7 @@ class GapModel:
         comp = np.full(f.size, "", dtype=object)
         if participation and f.size:
             sel = order[f <= 1.5 * max(self._fmax_hint, 1.0)] if self._fmax_hint else order
-            parts = model.partition.many(s.eigenvalues[sel], vectors[:, sel], dict(point.springs))
+            parts = model.partition.many(s.eigenvalues[sel], vectors[:, sel], dict(point.values))
             pos = {int(o): i for i, o in enumerate(order)}
             for o, p in zip(sel, parts):
                 i = pos[int(o)]

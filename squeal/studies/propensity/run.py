@@ -3,8 +3,8 @@
 An *evaluator* is a picklable callable ``evaluator(values: dict) -> eigenvalues`` (complex,
 1/s; one of each conjugate pair or all, only omega > 0 is used). :class:`SystemEvaluator`
 re-evaluates any :class:`~squeal.core.parametric.ParametricSystem` (the 2-DOF model of
-:mod:`squeal.core.minimal`, or a projected brake); :func:`brake_evaluator` adds the damping ratios as
-inputs (the unit-ratio terms of :func:`squeal.core.damping_terms.brake_damping`). Every sample is a
+:mod:`squeal.core.minimal`, or a projected brake), whose named parameters (springs, damping ratios)
+are inputs besides mu and omega; :func:`brake_evaluator` takes mu and Omega from the Case. Every sample is a
 weighted sum of stored matrices and one eigenvalue solve; nothing is re-assembled.
 
 Executors ship the evaluator to each worker once: :class:`LocalExecutor` by the process
@@ -50,10 +50,7 @@ from ...errors import OutputError, ParameterError, SquealError, nearest
 from ..sweep import die_with_parent, one_blas_thread_env
 from .spec import FIXED_INPUTS, Design, PropensitySpec, check_support, design
 from ...core.eigen import spectrum
-from ...core.damping_terms import with_damping
 from ...model.case import Case, as_case
-from ...model.config import plate_from_config
-from ...core.damping_terms import brake_damping
 from ...core.eigen import noise_index
 import multiprocessing
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -73,64 +70,49 @@ class SystemEvaluator:
     Attributes
     ----------
     system : ParametricSystem
-        E.g. ``model.projected.system`` or :func:`squeal.core.minimal.two_dof`.
+        E.g. ``model.projected.system`` or :func:`squeal.core.minimal.two_dof`. Its named
+        parameters (springs, ``disc_damping_ratio``, ``stationary_damping_ratio``, ...) are inputs
+        besides ``mu`` and ``omega``.
     mu, omega : float
         Values of mu and Omega (rad/s) when they are not sampled.
-    disc_damping, stationary_damping : DampingTerms, optional
-        Unit-ratio damping terms (:func:`squeal.core.damping_terms.brake_damping`, projected on the
-        system's basis); they make ``disc_damping_ratio`` / ``stationary_damping_ratio`` inputs.
     fingerprint : str
-        Hash of the stored matrices (part of the resume check).
+        Hash of the stored matrices, coefficients and nominal values (part of the resume check).
     """
 
     system: object
     mu: float = 0.0
     omega: float = 0.0
-    disc_damping: object = None
-    stationary_damping: object = None
     fingerprint: str = ""
 
     def __post_init__(self):
         if not self.fingerprint:
             h = hashlib.sha256()
             for name in ("M", "C", "K"):
-                for t in getattr(self.system, name):
-                    h.update(np.ascontiguousarray(t.matrix).tobytes())
-                    h.update(f"{t.mu_power},{t.omega_power},{t.spring}".encode())
-            for d in (self.disc_damping, self.stationary_damping):
-                for t in () if d is None else d.C + d.K:
-                    h.update(np.ascontiguousarray(t.matrix).tobytes())
+                for c, A in getattr(self.system, name):
+                    h.update(np.ascontiguousarray(A).tobytes())
+                    h.update(c.text.encode())
+            h.update(repr(sorted(self.system.nominal_values.items())).encode())
             h.update(repr((float(self.mu), float(self.omega))).encode())
             object.__setattr__(self, "fingerprint", h.hexdigest()[:16])
 
     @property
     def input_names(self) -> tuple[str, ...]:
-        names = ["mu", "omega"]
-        if self.disc_damping is not None:
-            names.append("disc_damping_ratio")
-        if self.stationary_damping is not None:
-            names.append("stationary_damping_ratio")
-        return tuple(names) + tuple(self.system.spring_values)
+        return ("mu", "omega") + self.system.parameter_names
 
     def check(self, names: Iterable[str]) -> None:
         """Refuse input names the model does not have (nearest name given)."""
         valid = self.input_names
         for n in names:
             if n not in valid:
-                hint = " (no damping terms in this evaluator)" if n in FIXED_INPUTS else nearest(n, valid)
+                hint = " (not a parameter of this model)" if n in FIXED_INPUTS else nearest(n, valid)
                 raise ParameterError(f"unknown propensity input '{n}'{hint}; valid: {list(valid)}")
 
     def __call__(self, values: dict) -> np.ndarray:
         values = dict(values)
         mu = values.pop("mu", self.mu)
         omega = values.pop("omega", self.omega)
-        xd = values.pop("disc_damping_ratio", None)
-        xs = values.pop("stationary_damping_ratio", None)
-        system = self.system
-        if xd is not None or xs is not None:
-            system = with_damping(system, self.disc_damping, xd, self.stationary_damping, xs)
-        point = system.point(mu, omega, values)
-        return spectrum(system.at(point), point=point, vectors=False).eigenvalues
+        point = self.system.point(mu, omega, values)
+        return spectrum(self.system.at(point), point=point, vectors=False).eigenvalues
 
 
 def brake_evaluator(model, cfg: dict | Case, omega: float | None = None) -> SystemEvaluator:
@@ -138,18 +120,13 @@ def brake_evaluator(model, cfg: dict | Case, omega: float | None = None) -> Syst
 
     mu and Omega default to the Case's ``nominal`` point (:class:`squeal.model.case.Case`: the
     first friction coefficient and the last disc speed, where the projection basis is enriched);
-    *cfg* is the configuration or its Case. The damping ratios are inputs through the unit-ratio
-    terms projected on the same basis (exact, see :mod:`squeal.core.damping_terms`).
+    *cfg* is the configuration or its Case. The damping ratios are inputs as parameters of the
+    projected system (exact: their terms are projected on the same basis).
     """
     case = as_case(cfg)
-    cfg = case.config
     if model.projected is None:
         raise ParameterError("brake_evaluator: the model has no projected system (build_model(cfg, projected=True))")
-    d = cfg["disc"]
-    disc = plate_from_config(cfg).modes(nodal_circles=d["nodal_circles"], max_nodal_diameters=d["max_nodal_diameters"])
-    disc_d, st_d = brake_damping(model.brake, disc, model.projected.basis)
-    return SystemEvaluator(model.projected.system, case.nominal.mu,
-                           case.nominal.omega if omega is None else omega, disc_d, st_d)
+    return SystemEvaluator(model.projected.system, case.nominal.mu, case.nominal.omega if omega is None else omega)
 
 
 def evaluate_sample(evaluator: Callable, index: int, values: dict, report_band_hz, retries: int) -> dict:
