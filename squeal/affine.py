@@ -3,8 +3,8 @@
 Every parameter dependence of a brake model is written this way (as pyMOR's ``LincombOperator``
 with parameter functionals): the stationary stiffness ``K0 + sum_j k_j K_j`` with one term per
 interface spring, the Eq. 24 matrices with their friction terms (coefficient ``mu *
-direction(Omega)``), speed terms (``Omega``, ``Omega**2``) and damping terms (``disc_damping``,
-``stationary_damping``), and an imported finite-element brake's terms with coefficients such as
+direction(Omega)``), speed terms (``Omega``, ``Omega**2``) and damping terms (``disc_damping_ratio``,
+``stationary_damping_ratio``), and an imported finite-element brake's terms with coefficients such as
 ``Omega_ref / Omega - 1``. A new parameter value is a weighted sum of stored matrices, never a
 re-assembly; projection (``W^H A_i V``), a change of basis and freezing into the FMU act term by
 term.
@@ -35,7 +35,7 @@ class Parameter:
     Parameters
     ----------
     name : str
-        An identifier (``mu``, ``Omega``, ``brake_fluid``, ``disc_damping``, ...).
+        An identifier (``mu``, ``Omega``, ``brake_fluid``, ``disc_damping_ratio``, ...).
     value : float
         The nominal value, in *unit*.
     unit : str

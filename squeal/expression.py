@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import ast
 import cmath
+import copy
 import difflib
 import math
 from collections.abc import Iterable, Mapping
@@ -121,6 +122,21 @@ def _fold(node: ast.AST) -> ast.AST:
                 pass
         return call
     return node
+
+
+class _SignedConstants(ast.NodeTransformer):
+    """Negative real constants as unary minus, so that the text keeps ``(-2.0) ** x`` apart from ``-2.0 ** x``."""
+
+    def visit_Constant(self, node):
+        v = node.value
+        if isinstance(v, float) and (v < 0 or (v == 0 and math.copysign(1.0, v) < 0)):
+            return ast.UnaryOp(ast.USub(), ast.Constant(-v))
+        return node
+
+
+def _for_text(tree: ast.AST) -> ast.AST:
+    """A copy of *tree* whose ``ast.unparse`` reads back as the same expression."""
+    return _SignedConstants().visit(copy.deepcopy(tree))
 
 
 def _check(node: ast.AST, text: str, names: set, allowed: frozenset | None, constants: Mapping[str, complex]) -> ast.AST:
@@ -258,7 +274,7 @@ class Expression:
 
     def _set(self, tree: ast.AST) -> None:
         self._tree = tree
-        self.text = ast.unparse(tree)
+        self.text = ast.unparse(_for_text(tree))
         calls = {id(n.func) for n in ast.walk(tree) if isinstance(n, ast.Call)}
         self.parameters = frozenset(n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and id(n) not in calls)
         self._fn = _compile(tree)

@@ -5,7 +5,7 @@ import json
 import pytest
 
 from squeal.cli import main
-from squeal.stationary.importing import export_stationary
+from squeal.stationary.exporting import export_stationary
 
 from toy import toy_stationary
 

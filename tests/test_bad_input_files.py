@@ -24,7 +24,8 @@ from squeal.model.config import load_config
 from squeal.errors import ConfigError, ParameterError
 from squeal.measurements import read_measurements
 from squeal.stationary import Contacts, Damping, Nodes, StationaryModel
-from squeal.stationary.importing import export_stationary, load_stationary, load_stationary_file
+from squeal.stationary.exporting import export_stationary
+from squeal.stationary.importing import load_stationary, load_stationary_file
 
 from toy import toy_stationary
 

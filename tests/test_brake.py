@@ -6,7 +6,8 @@ import scipy.sparse as sps
 import scipy.sparse.linalg as sla
 
 from squeal.errors import ParameterError
-from squeal.stationary import Damping, brake, solid
+from squeal.stationary import Damping, brake, interface, solid
+from squeal.stationary.brake_mesh import COMPONENTS, PAD_DIVISIONS, brake_mesh
 
 EXPECTED_COMPONENTS = {"pad_inboard", "pad_outboard", "backplate_inboard", "backplate_outboard", "piston",
                        "calliper", "carrier", "pins"}
@@ -77,7 +78,7 @@ def test_default_mesh_has_20000_dofs_and_builds_quickly():
     model = brake.reference_brake()  # its build time is measured by `squeal bench stationary`, not here
     assert model.n >= 20_000
     # a coarse contact face of its own: 6 x 11 nodes per pad
-    assert brake.PAD_DIVISIONS["default"] == (5, 10)
+    assert PAD_DIVISIONS["default"] == (5, 10)
     assert len(model.contacts) == contact_count((5, 10)) == 132
     assert model.contacts.pad.count("pad_inboard") == model.contacts.pad.count("pad_outboard") == 66
     assert set(model.dof_component) == EXPECTED_COMPONENTS
@@ -85,18 +86,18 @@ def test_default_mesh_has_20000_dofs_and_builds_quickly():
 
 
 def test_mesh_presets():
-    coarse = brake.brake_mesh("coarse")
-    fine = brake.brake_mesh("fine")
+    coarse = brake_mesh("coarse")
+    fine = brake_mesh("fine")
     dofs = lambda m: 3 * (m.n_nodes - len(m.fixed_nodes))  # noqa: E731
     assert 2_000 <= dofs(coarse) <= 10_000
     assert dofs(fine) >= 200_000
-    assert len(coarse.contact_nodes) == contact_count(brake.PAD_DIVISIONS["coarse"]) == 64
+    assert len(coarse.contact_nodes) == contact_count(PAD_DIVISIONS["coarse"]) == 64
     # the fine mesh keeps a moderate contact grid: its constraint modes (dense, interior x boundary)
     # would need ~7.4 GB with the 1512 contact nodes of a 2.6 mm pad grid
-    assert fine.pad_divisions == brake.PAD_DIVISIONS["fine"] == (10, 20)
+    assert fine.pad_divisions == PAD_DIVISIONS["fine"] == (10, 20)
     assert len(fine.contact_nodes) == contact_count(fine.pad_divisions)
     with pytest.raises(ParameterError, match="did you mean 'coarse'"):
-        brake.brake_mesh("corse")
+        brake_mesh("corse")
 
 
 def test_symmetric_matrices_and_positive_definite_mass(coarse):
@@ -213,7 +214,7 @@ def test_fixed_carrier_dofs_are_eliminated(coarse):
     assert len(mesh.fixed_nodes) > 0
     assert not np.any(np.isin(mesh.fixed_nodes, m.nodes.ids))
     assert m.n == 3 * (mesh.n_nodes - len(mesh.fixed_nodes))
-    assert np.all(mesh.node_component[mesh.fixed_nodes] == brake.COMPONENTS.index("carrier"))
+    assert np.all(mesh.node_component[mesh.fixed_nodes] == COMPONENTS.index("carrier"))
     assert np.all(coarse.dof_of_node[mesh.fixed_nodes] == -1)
 
 
@@ -247,8 +248,8 @@ def test_plot_mesh_writes_a_png(coarse, tmp_path):
 
 
 def test_pad_divisions_set_the_contact_face_only():
-    base = brake.brake_mesh("coarse")
-    other = brake.brake_mesh("coarse", pad_divisions=(2, 5))
+    base = brake_mesh("coarse")
+    other = brake_mesh("coarse", pad_divisions=(2, 5))
     assert base.pad_divisions == (3, 7) and other.pad_divisions == (2, 5)
     assert len(other.contact_nodes) == contact_count((2, 5))
     # the contact nodes of each pad form the (n_r + 1) x (n_theta + 1) grid over the pad face
@@ -262,7 +263,7 @@ def test_pad_divisions_set_the_contact_face_only():
     for mm in (base, other):  # the straight-sided faces cover the two annular sectors
         assert mm.contact_areas.sum() == pytest.approx(exact, rel=1e-2)
     # everything but the pads and back plates is unchanged
-    pads = [brake.COMPONENTS.index(c) for c in ("pad_inboard", "pad_outboard", "backplate_inboard", "backplate_outboard")]
+    pads = [COMPONENTS.index(c) for c in ("pad_inboard", "pad_outboard", "backplate_inboard", "backplate_outboard")]
     for m in (base, other):
         assert m.n_elements - np.isin(m.element_component, pads).sum() == \
             base.n_elements - np.isin(base.element_component, pads).sum()
@@ -270,15 +271,15 @@ def test_pad_divisions_set_the_contact_face_only():
     assert len(model.contacts) == 36
     for bad in ((0, 5), (2, 1), (2.5, 4), "35", 7):
         with pytest.raises(ParameterError, match="pad_divisions"):
-            brake.brake_mesh("coarse", pad_divisions=bad)
+            brake_mesh("coarse", pad_divisions=bad)
 
 
 @pytest.mark.parametrize("mesh", ["coarse", "default"])
 def test_pad_elements_have_sane_aspect_ratios(mesh):
     """The coarse pad grid keeps the pad and back-plate elements compact (<= 6); the friction layer
     is one 1 mm element through by design and is left out."""
-    m = brake.brake_mesh(mesh)
-    sel = np.isin(m.element_component, [brake.COMPONENTS.index(c) for c in
+    m = brake_mesh(mesh)
+    sel = np.isin(m.element_component, [COMPONENTS.index(c) for c in
                                         ("pad_inboard", "pad_outboard", "backplate_inboard", "backplate_outboard")])
     sel[m.layer_elements] = False
     X = m.xyz[m.elements[sel]]
@@ -294,7 +295,7 @@ def test_spring_matrices_have_the_rank_of_their_patches(coarse):
     for s in m.springs:
         if s.name in ("friction_layer_factor", "pad_modulus"):  # element stiffness, not low rank
             continue
-        G, w = brake.spring_factor(s)
+        G, w = interface.spring_factor(s)
         assert G.shape == (m.n, SPRING_RANKS[s.name]), s.name
         assert np.all(w > 0)
         scale = abs(s.matrix).max()
@@ -306,13 +307,13 @@ def test_spring_matrices_have_the_rank_of_their_patches(coarse):
         assert abs(Gb @ Gb.T - s.matrix).max() <= 1e-12 * scale, s.name
     # the layer term is not low rank: all layer DOFs but the rigid motions of the two pads
     layer = m.spring("friction_layer_factor")
-    G, _ = brake.spring_factor(layer)
+    G, _ = interface.spring_factor(layer)
     rows = np.unique(layer.matrix.tocoo().row)
     assert G.shape[1] == rows.size - 12
     with pytest.raises(ParameterError, match="positive semi-definite"):
-        brake.low_rank_factor(-layer.matrix)
+        interface.low_rank_factor(-layer.matrix)
     with pytest.raises(ParameterError, match="max_block"):
-        brake.low_rank_factor(layer.matrix, max_block=10)
+        interface.low_rank_factor(layer.matrix, max_block=10)
 
 
 def _rigid_field(patch, nodes, xyz, dirs, params):

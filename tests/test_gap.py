@@ -228,7 +228,7 @@ def test_pad_stiffness_on_the_coarse_brake(tmp_path, coarse_model):
 def test_friction_slope_term_carries_the_clamping_force(coarse_model):
     """The unit-slope term's diagonal holds the static normal forces: per pad they add up to p A."""
     from squeal.core.friction_law import normal_forces, velocity_slope_term
-    from squeal.stationary.brake import BrakeGeometry
+    from squeal.stationary.brake_geometry import BrakeGeometry
 
     model = coarse_model.brake()
     brake = model.brake

@@ -19,7 +19,9 @@ import scipy.sparse as sps
 
 from squeal.errors import ConfigError, ParameterError
 from squeal.stationary import Contacts, Damping, Nodes, StationaryModel, spring
-from squeal.stationary.importing import export_stationary, load_stationary, load_stationary_file, read_abaqus_matrix
+from squeal.stationary.exporting import export_stationary
+from squeal.stationary.formats.abaqus import read_abaqus_matrix
+from squeal.stationary.importing import load_stationary, load_stationary_file
 
 LABEL0 = 101  # first node label
 
@@ -334,6 +336,9 @@ def test_refuses_missing_files_and_unknown_keys(tmp_path, block):
     bad = dict(table)
     bad["springs"] = {"mount": {"matrix": "K_mount.mtx", "vaule": 1.0}}
     with pytest.raises(ConfigError, match=r"\[stationary.springs.mount\]: unknown key 'vaule' \(did you mean 'value'\?\)"):
+        load_stationary(bad, tmp_path)
+    bad["springs"] = {"mount z": {"matrix": "K_mount.mtx", "value": 1.0}}  # a spring names a model parameter
+    with pytest.raises(ConfigError, match=r"\[stationary.springs.mount z\]: the spring name must be an identifier"):
         load_stationary(bad, tmp_path)
     with pytest.raises(ConfigError, match=r"format = 'matrixmarket' is not one of .*did you mean 'matrix_market'"):
         load_stationary({**table, "format": "matrixmarket"}, tmp_path)

@@ -319,7 +319,7 @@ def test_damping_ratio_input_equals_a_brake_assembled_at_that_ratio():
 
 
 def test_cli_end_to_end_on_an_imported_model_and_resume(tmp_path, capsys):
-    from squeal.stationary.importing import export_stationary
+    from squeal.stationary.exporting import export_stationary
     from test_analyze import config_text
     from toy import toy_stationary
 

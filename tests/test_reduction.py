@@ -37,7 +37,7 @@ from squeal.stationary import (
 )
 from squeal.stationary import damping as damping_mod
 from squeal.stationary.damping import complex_stiffness_factor, damping_matrix
-from squeal.stationary.importing import cylindrical_rotation
+from squeal.stationary.rotation import cylindrical_rotation
 from squeal.stationary.linsolve import factorize, pardiso_available, positive_definite
 from squeal.stationary.reduction import (
     boundary_dofs,

@@ -24,7 +24,8 @@ from ..core.participation import EnergyPartition, ModeParticipation
 from ..core.subspace import ProjectedSystem, project_modes
 from pathlib import Path
 from ..stationary.importing import check_contacts_on_disc, load_stationary
-from ..stationary.brake import BrakeGeometry, build_reference_brake
+from ..stationary.brake import build_reference_brake
+from ..stationary.brake_geometry import BrakeGeometry
 from ..stationary.model import Damping
 from ..stationary.contact import static_contact
 from ..stationary.reduction import craig_bampton

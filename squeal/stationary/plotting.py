@@ -9,9 +9,9 @@ import numpy as np
 
 from ..errors import ParameterError
 from . import solid
-from .brake import COMPONENTS, _GROUP_OF
+from .brake_mesh import COMPONENTS, _GROUP_OF, BrakeMesh
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
-from .brake import BrakeMesh, ReferenceBrake
+from .brake import ReferenceBrake
 from .model import StationaryModel
 
 __all__ = ["COMPONENT_COLOURS", "plot_mesh"]
@@ -174,7 +174,7 @@ def plot_mesh(model_or_mesh, path, *, title: str | None = None, dpi: int = 160, 
     """Save a PNG of the stationary components in 3-D, coloured by component.
 
     *model_or_mesh* is a :class:`~squeal.stationary.brake.ReferenceBrake`, a
-    :class:`~squeal.stationary.brake.BrakeMesh` (drawn as shaded element faces: an assembled
+    :class:`~squeal.stationary.brake_mesh.BrakeMesh` (drawn as shaded element faces: an assembled
     view with a sector of the disc and an exploded view with the calliper lifted off) or any
     :class:`~squeal.stationary.model.StationaryModel` (drawn as its nodes, coloured by
     ``dof_component``). Returns the path.

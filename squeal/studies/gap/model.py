@@ -38,7 +38,7 @@ from ...disc.inplane import InPlaneDisc
 from ...affine import AffineOperator, Parameter
 from ...core.coupling import STATIONARY_DAMPING
 from ...core.friction_law import normal_forces, velocity_slope_term
-from ...stationary.brake import BrakeGeometry
+from ...stationary.brake_geometry import BrakeGeometry
 from ...core.eigen import spectrum
 from .discfreq import family_frequencies
 from ...errors import ConfigError
