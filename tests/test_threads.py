@@ -163,7 +163,7 @@ def test_reduction_does_not_depend_on_the_basis_of_the_generalised_coordinates(c
     other = R.craig_bampton(full, band_top_hz=cfg["analysis"]["band_hz"][1])
     assert rotated, "no repeated spring eigenvalue: the test has nothing to rotate"
     # the coordinates did change (other g coordinates, other pivots), the reduced space must not
-    Ka, Kb = np.asarray(base.model.stiffness), np.asarray(other.model.stiffness)
+    Ka, Kb = np.asarray(base.model.K0.toarray()), np.asarray(other.model.K0.toarray())
     assert Ka.shape == Kb.shape and np.abs(Ka - Kb).max() > 1e-3 * np.abs(Ka).max()
     ea, eb = _reduced_eigenvalues(base), _reduced_eigenvalues(other)
     f = np.sqrt(np.clip(ea, 0, None)) / (2 * np.pi)
