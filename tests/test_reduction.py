@@ -39,12 +39,9 @@ from squeal.stationary import damping as damping_mod
 from squeal.stationary.damping import complex_stiffness_factor, damping_matrix
 from squeal.stationary.rotation import cylindrical_rotation
 from squeal.stationary.linsolve import factorize, pardiso_available, positive_definite
-from squeal.stationary.reduction import (
-    boundary_dofs,
-    craig_bampton,
-    generalised_coordinates,
-    low_rank_factor,
-)
+from squeal.stationary.reduction import CraigBamptonOptions, craig_bampton
+from squeal.stationary.reduction_boundary import boundary_dofs
+from squeal.stationary.spring_coordinates import generalised_coordinates, low_rank_factor
 
 from bounds import definite_residual_bounds
 
@@ -454,6 +451,34 @@ def test_reduction_refusals(small):
             craig_bampton(loose, solver=solver)
 
 
+def test_options_object_equals_the_keyword_arguments(small):
+    """craig_bampton(model, options=CraigBamptonOptions(...)) is the keyword call; keywords apply over options."""
+    opts = CraigBamptonOptions()
+    assert opts.effective_cutoff_hz == 25e3 and opts.effective_residual_vectors == 32
+    fixed = CraigBamptonOptions(n_modes=7.0, physical_springs="mount")
+    assert fixed.n_modes == 7 and isinstance(fixed.n_modes, int) and fixed.physical_springs == ("mount",)
+    assert fixed.effective_cutoff_hz is None and fixed.effective_residual_vectors == 0
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        opts.n_modes = 3
+    a = craig_bampton(small, boundary=[5], n_modes=7, eigensolver="arpack")
+    b = craig_bampton(small, boundary=[5], options=CraigBamptonOptions(n_modes=7, eigensolver="arpack"))
+    c = craig_bampton(small, boundary=[5], options=CraigBamptonOptions(n_modes=3), n_modes=7, eigensolver="arpack")
+    for r in (b, c):
+        for name in ("K0", "mass"):
+            A, B = (sps.csr_matrix(getattr(x.model, name)) for x in (r, a))
+            assert (A != B).nnz == 0, name
+    with pytest.raises(ParameterError, match="interior 'woodbry' .*did you mean 'woodbury'"):
+        CraigBamptonOptions(interior="woodbry")
+    with pytest.raises(ParameterError, match="residual_vectors must be an integer >= 0"):
+        CraigBamptonOptions(residual_vectors=1.5)
+    with pytest.raises(ParameterError, match="cutoff_factor must be > 0"):
+        CraigBamptonOptions(cutoff_factor=0.0)
+    with pytest.raises(TypeError, match="did you mean 'n_modes'"):
+        craig_bampton(small, n_mode=7)
+    with pytest.raises(TypeError, match="CraigBamptonOptions"):
+        craig_bampton(small, None, 25e3)
+
+
 # ------------------------------------------------------------------------------ generalised boundary
 def test_low_rank_factor_reconstructs_the_spring():
     rng = np.random.default_rng(3)
@@ -836,13 +861,13 @@ def test_woodbury_interior_equals_the_direct_factor(blocks, monkeypatch):
     fa, fb = eig_hz(a.model), eig_hz(b.model)
     # the factorisation itself: residual of K'_ii X = B
     seen = {}
-    orig = R._fixed_interface_modes
+    orig = R.fixed_interface_modes
 
     def spy(Kii, Mii, fact, *args):
         seen["K"], seen["fact"] = Kii, fact
         return orig(Kii, Mii, fact, *args)
 
-    monkeypatch.setattr(R, "_fixed_interface_modes", spy)
+    monkeypatch.setattr(R, "fixed_interface_modes", spy)
     craig_bampton(blocks, interior="woodbury")
     K, fact = seen["K"], seen["fact"]
     B = np.random.default_rng(1).standard_normal((K.shape[0], 4))

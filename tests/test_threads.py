@@ -6,7 +6,7 @@ a basis decided by rounding (eigenvectors of a spring block with a repeated eige
 lateral piston seal: gap 2e-15; pivot DOFs among tied candidates). With 1 and 2 OpenBLAS threads
 the default reference brake got other residual vectors (their Ritz frequencies 1.9 % apart) and
 coupled eigenvalues 6.0e-4 relative apart (sigma by 0.67 % of the largest |sigma|, 9.0 kHz mode).
-The sample is now drawn on the full model's DOFs (:func:`squeal.stationary.reduction._boundary_sample`).
+The sample is now drawn on the full model's DOFs (:func:`squeal.stationary.static_modes.boundary_sample`).
 """
 
 from __future__ import annotations
@@ -137,10 +137,11 @@ def test_reduction_does_not_depend_on_the_basis_of_the_generalised_coordinates(c
     (1.0e-3 with the residual vectors drawn in the boundary coordinates, as before the fix).
     """
     from squeal.stationary import reduction as R
+    from squeal.stationary import spring_coordinates
 
     full, cfg, _ = coarse_contact_model
     base = R.craig_bampton(full, band_top_hz=cfg["analysis"]["band_hz"][1])
-    orig = R.low_rank_factor
+    orig = spring_coordinates.low_rank_factor
     rng = np.random.default_rng(7)
     rotated = []
 
@@ -159,7 +160,7 @@ def test_reduction_does_not_depend_on_the_basis_of_the_generalised_coordinates(c
                 rotated.append(group.size)
         return sps.csc_matrix(G), w
 
-    monkeypatch.setattr(R, "low_rank_factor", rotate)
+    monkeypatch.setattr(spring_coordinates, "low_rank_factor", rotate)
     other = R.craig_bampton(full, band_top_hz=cfg["analysis"]["band_hz"][1])
     assert rotated, "no repeated spring eigenvalue: the test has nothing to rotate"
     # the coordinates did change (other g coordinates, other pivots), the reduced space must not

@@ -19,9 +19,9 @@ from ..studies.sweep import sweep
 from ..core.coupling import couple
 from ..stationary.brake import reference_brake
 from ..stationary.linsolve import pardiso_available
-from ..stationary.reduction import SPLU_AUTO_LIMIT, craig_bampton
+from ..stationary.interior_factor import SPLU_AUTO_LIMIT, factorize_spd
+from ..stationary.reduction import craig_bampton
 import scipy.sparse.linalg as spla
-from ..stationary.reduction import _factorize_spd, craig_bampton
 from fmu.bench import bench_fmu as run_fmu
 from transient import benchmark_expm, verify
 from ..core.minimal import two_dof, two_dof_threshold
@@ -210,7 +210,7 @@ def _bench_reduction_accuracy(report, model, red, mesh: str, band_top_hz: float 
     """Reduced frequencies below the band top against the full sparse model (eigsh), and plain CB beside them."""
     t0 = time.perf_counter()
     K = model.stiffness_matrix().tocsc()
-    fact = _factorize_spd(K, "auto")  # shift-invert at 0 with the reduction's own back end
+    fact = factorize_spd(K, "auto")  # shift-invert at 0 with the reduction's own back end
     k = 20
     while True:  # enough eigenpairs to pass the band top
         lam = spla.eigsh(K, k=k, M=model.mass.tocsc(), sigma=0.0, OPinv=fact.as_operator(), return_eigenvectors=False, tol=1e-12)

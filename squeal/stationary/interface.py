@@ -37,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sps
 
-from . import reduction
+from . import spring_coordinates
 from .model import SpringTerm
 
 __all__ = ["InterfacePatch", "low_rank_factor", "spring_factor"]
@@ -201,7 +201,7 @@ def low_rank_factor(matrix, tol: float = 1e-10, max_block: int = 8000):
     (n x r) with orthonormal columns, w > 0. The factor of :mod:`squeal.stationary.reduction`
     (dense ``eigh`` per connected block of the nonzero rows), with blocks up to *max_block* rows.
     """
-    return reduction.low_rank_factor(matrix, tol=tol, max_support=max_block)
+    return spring_coordinates.low_rank_factor(matrix, tol=tol, max_support=max_block)
 
 
 def spring_factor(spring: SpringTerm, tol: float = 1e-10):
