@@ -81,9 +81,27 @@ def test_readme_command_parses(line, argv):
 def test_every_example_is_covered():
     # a new file under examples/ must get a test here
     covered = {"tuned-reference.toml", "tophat-table1.toml", "paper_table1_fe.csv", "gap/table1_fe.csv",
-               "gap/table4_squeal.csv"}
+               "gap/table4_squeal.csv", "tu-berlin-m0.toml", *TU_BERLIN_FILES}
     files = {p.relative_to(EXAMPLES).as_posix() for p in EXAMPLES.rglob("*") if p.is_file()}
     assert files == covered, sorted(files ^ covered)
+
+
+#: The TU Berlin M0 brake's files (examples/tu-berlin-m0/): its licence, README and eight matrices.
+TU_BERLIN_FILES = {f"tu-berlin-m0/{name}" for name in (
+    "LICENSE", "README.md", "BMLL00.mat", "BDLL00.mat", "BYLL00.mat", "BDIWLL00.mat", "BHLL00.mat", "BKLL00.mat",
+    "BKQLL00.mat", "BWLL00.mat")}
+
+
+def test_tu_berlin_example_loads_every_matrix():
+    """examples/tu-berlin-m0.toml imports its eight matrices (tests/test_fe_brake.py checks the numbers)."""
+    from squeal.model.fe_brake import load_fe_brake
+
+    brake = load_fe_brake(EXAMPLES / "tu-berlin-m0.toml")
+    used = {t.file.relative_to(EXAMPLES).as_posix() for t in brake.terms}
+    assert used == {f for f in TU_BERLIN_FILES if f.endswith(".mat")}
+    assert brake.n == 4669
+    licence = (EXAMPLES / "tu-berlin-m0" / "LICENSE").read_text(encoding="utf-8")
+    assert "Redistributions of source code must retain the above copyright" in licence
 
 
 def test_tuned_reference_example_runs_on_the_coarse_mesh():

@@ -96,14 +96,20 @@ def read_abaqus_matrix(path) -> dict:
     return dict(kind="coordinate", row=ints[:, 0], col=ints[:, 1], value=value, line=line)
 
 
-def _from_triangle(path: Path, i, j, v, line, n: int, label: RowLabels) -> sps.csr_matrix:
-    """Assemble a symmetric matrix given as a lower or upper triangle, or as a full square."""
+def _refuse_repeats(path: Path, i, j, line, n: int, label: RowLabels) -> np.ndarray:
+    """Refuse an entry given twice (naming both lines); return the key ``i * n + j`` of every entry."""
     key = i.astype(np.int64) * n + j
     order = np.argsort(key, kind="stable")
     dup = np.flatnonzero(np.diff(key[order]) == 0)
     if dup.size:
         a, b = order[dup[0]], order[dup[0] + 1]
         raise ParameterError(f"{path.name} line {line[b]}: entry at {label(i[b])}, {label.col(j[b])} repeats line {line[a]}")
+    return key
+
+
+def _from_triangle(path: Path, i, j, v, line, n: int, label: RowLabels) -> sps.csr_matrix:
+    """Assemble a symmetric matrix given as a lower or upper triangle, or as a full square."""
+    key = _refuse_repeats(path, i, j, line, n, label)
     off = i != j
     lower, upper = i > j, i < j
     if lower.any() and upper.any():
@@ -163,11 +169,14 @@ def abaqus_dof_map(parsed: list[tuple[Path, dict]], axes: str):
     return node, dof, direction, keys
 
 
-def abaqus_matrix(path: Path, p: dict, n: int, label: RowLabels, keys: np.ndarray | None) -> sps.csr_matrix:
+def abaqus_matrix(path: Path, p: dict, n: int, label: RowLabels, keys: np.ndarray | None,
+                  full: bool = False) -> sps.csr_matrix:
     """Assemble the parsed file *p* (:func:`read_abaqus_matrix`) as an n x n matrix.
 
     5-column entries are placed by the (node, DOF) *keys* of :func:`abaqus_dof_map`, 3-column
     ones by their equation numbers (*keys* None); a triangle is mirrored (see :func:`_from_triangle`).
+    With *full*, the file holds the whole matrix (a non-symmetric or skew-symmetric one, as Abaqus
+    writes an unsymmetric matrix): the entries are placed as given, none mirrored (repeats refused).
     """
     if p["kind"] == "labels":
         if keys is None:
@@ -192,4 +201,7 @@ def abaqus_matrix(path: Path, p: dict, n: int, label: RowLabels, keys: np.ndarra
             raise ParameterError(
                 f"{path.name} line {p['line'][bad[0]]}: equation number outside 1..{n} (dofs.csv lists {n} DOFs)"
             )
+    if full:
+        _refuse_repeats(path, i, j, p["line"], n, label)
+        return sps.csr_matrix((p["value"], (i, j)), shape=(n, n))
     return _from_triangle(path, i, j, p["value"], p["line"], n, label)
