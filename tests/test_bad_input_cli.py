@@ -26,7 +26,7 @@ import squeal.model.build
 from squeal.cli import main
 from squeal.errors import OutputError, ParameterError
 from squeal.studies.gap import pairing
-from squeal.studies.gap.model import Observations, Predictions
+from squeal.studies.gap.data import Observations, Predictions
 from squeal.io import OutputSet, atomic_write, check_output, write_json
 
 ROOT = Path(__file__).resolve().parents[1]

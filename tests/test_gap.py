@@ -20,7 +20,7 @@ from squeal.cli import main
 from squeal.model.config import default_config, plate_from_config, validate
 from squeal.disc import InnerEdge
 from squeal.studies.gap import GapModel, diagnose, pair
-from squeal.studies.gap.model import Observations, Predictions
+from squeal.studies.gap.data import Observations, Predictions
 from squeal.studies.gap.pairing import UNCERTAINTY_FLOOR
 from squeal.measurements import read_measurements
 
@@ -124,7 +124,7 @@ def test_squeal_rows_pair_with_unstable_modes_unless_a_rate_is_measured():
 
 
 def test_tracking_keeps_growth_rates_through_a_crossing():
-    from squeal.studies.gap.effects import _track
+    from squeal.studies.gap.effects.evaluator import _track
 
     x = np.linspace(0.0, 1.0, 6)
     fa, fb = 1000.0 + 100.0 * x, 1050.0 + 0 * x  # mode a rises through mode b at x = 0.5 (between grid values)
@@ -205,7 +205,7 @@ def test_noise_only_data_say_none(tmp_path, paper_model):
 def test_pad_stiffness_on_the_coarse_brake(tmp_path, coarse_model):
     """Assembly modal data from the projected coarse brake at a known pad modulus (the effect model itself)."""
     base = coarse_model
-    from squeal.studies.gap.model import Condition
+    from squeal.studies.gap.data import Condition
 
     factor = 0.7
     pad = base.brake().brake.system.nominal_values["pad_modulus"]
@@ -277,7 +277,7 @@ def test_squeal_rows_from_an_elastic_hub_are_diagnosed_as_hub_flexibility(tmp_pa
     interpolation or mode tracking.
     """
     from squeal.model.build import build_model
-    from squeal.studies.gap.model import Condition
+    from squeal.studies.gap.data import Condition
 
     k_phi = 1.0e5  # N/rad: the plate's (0,0)/(0,1) modes about 20 % below clamped; brake squeal 1-3 % lower
     truth = build_model(validate({"stationary": {"mesh": "coarse"}, "disc": {
@@ -373,7 +373,7 @@ def test_southwell_coefficients_against_the_rigs_spinning_ritz_plate():
     import numpy as np
 
     from squeal.model.config import default_config, plate_from_config
-    from squeal.studies.gap.model import southwell_coefficients, spin_prestress
+    from squeal.studies.gap.effects.gyroscopic import southwell_coefficients, spin_prestress
     from squeal.bench.rig.ritz import RitzPlate
     from squeal.bench.rig.rotating import stiffening
 

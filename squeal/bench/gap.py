@@ -24,16 +24,15 @@ import numpy as np
 
 from ..studies import gap as _diagnosis
 from .report import peak_rss_mib
-from .rig import generate_case
+from .rig import EFFECTS as RIG_EFFECTS, generate_case
 from ..model.config import load_config
 from ..measurements import read_measurements
 from .rig import write_case
 
 __all__ = ["BENCH_EFFECTS", "run_gap_bench", "parameter_recovery", "bench_gap"]
 
-#: Effects of the blind cases (each with CASES_PER_EFFECT cases) besides the no-effect ones.
-BENCH_EFFECTS = ("hub_flexibility", "transverse_shear", "in_plane_modes", "disc_asymmetry", "pad_stiffness", "damping",
-                 "friction_velocity_slope", "gyroscopic")
+#: Effects of the blind cases (each with CASES_PER_EFFECT cases) besides the no-effect ones: every rig truth.
+BENCH_EFFECTS = tuple(e for e in RIG_EFFECTS if e != "none")
 CASES_PER_EFFECT = 4
 NONE_CASES = 6  # two each of a disc modal test, an assembly modal test, squeal tests
 SEED = 20260813

@@ -53,7 +53,8 @@ import scipy.stats
 
 from ...errors import MeasurementError, ParameterError
 from .effects import EFFECTS, Effect, Evaluator, effect as get_effect
-from .model import GapModel, Observations, Predictions
+from .data import Observations, Predictions
+from .model import GapModel
 from .pairing import DEFAULT_CAP, SIGMA_ABS, SIGMA_REL, UNCERTAINTY_FLOOR, Pairing, gap, pair
 from .report import result_json
 from .where import squeal_scores, unmatched, where_groups

@@ -1,4 +1,4 @@
-"""Observations, predictions and the base model of the gap diagnosis.
+"""The base model of the gap diagnosis and its binding to one set of observations.
 
 :class:`GapModel` is the base model: the disc (a Kirchhoff :class:`~squeal.disc.AnnularPlate`,
 by default the paper's thin plate with a clamped inner edge) and, built lazily on the first
@@ -8,230 +8,39 @@ one set of observations: which disc modes to predict, which brake conditions to 
 caches that make every evaluation of an effect a re-evaluation (disc frequency tables per
 parameter value, brake spectra per set of term changes), never a rebuild.
 
-The disc effects act on the brake through *disc variants* (:meth:`GapModel.variant`): the
-brake's reduced stationary model, its contact set and its damping matrix are kept, and only the
-disc is swapped (a plate with an elastic inner edge, Mindlin modes, or the plate with the
-annulus' in-plane modes) and coupled again (Eq. 24), then projected as the base brake is
-(same cut-off and enrichment point); one variant per parameter value, cached.
+The brake changes are the effects' (:data:`squeal.studies.gap.effects.CHANGES`). A change that
+swaps the disc acts through a *disc variant* (:meth:`GapModel.variant`): the brake's reduced
+stationary model, its contact set and its damping matrix are kept, and only the disc is swapped
+(as the effects vary the plate and its modes: an elastic inner edge, Mindlin modes, the annulus'
+in-plane modes added) and coupled again (Eq. 24), then projected as the base brake is (same
+cut-off and enrichment point); one variant per set of disc changes, cached. The other changes
+set parameters of the projected system, with the terms their effects add
+(:meth:`GapModel.system`).
 
-Conditions: disc modal tests form one condition, assembly modal tests another (the applied brake
-at Omega = 0, mu = 0: no sliding), and squeal rows one condition per distinct (Omega, mu, p)
-(empty cells take the configuration's first disc speed, friction coefficient and line pressure).
+The observations, predictions and conditions are :mod:`squeal.studies.gap.data`'s.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import math
-from dataclasses import dataclass
-
 import numpy as np
 
-from ...errors import MeasurementError, ParameterError, nearest
-from ...model.config import plate_from_config
-from ...model.config import default_config
+from ...errors import ConfigError, MeasurementError, ParameterError, nearest
+from ...model.config import default_config, plate_from_config
 from ...model import build as model_build
 from ...model.case import Case, as_case
-from ...disc import CombinedModes, InnerEdge
-from ...disc.mindlin import MindlinPlate
-from ...disc.inplane import InPlaneDisc
-from ...affine import AffineOperator, Parameter
-from ...core.coupling import STATIONARY_DAMPING
-from ...core.friction_law import normal_forces, velocity_slope_term
-from ...stationary.brake_geometry import BrakeGeometry
+from ...disc import CombinedModes
 from ...core.eigen import spectrum
+from .data import Condition, Observations, Predictions
 from .discfreq import family_frequencies
-from ...errors import ConfigError
-from ...core.coupling import disc_kinds
+from .effects import CHANGES, DISC_CHANGES, EFFECTS
 
-__all__ = ["Condition", "Observations", "Predictions", "GapModel", "Context", "DEFAULT_REL_UNCERTAINTY", "DISC_CHANGES"]
+__all__ = ["GapModel", "Context"]
 
-#: Brake changes that swap the disc (see :meth:`GapModel.variant`): the rotational stiffness k_phi
-#: of the plate's inner edge (N/rad, translation rigid), the shear flexibility factor s of the
-#: Mindlin correction (frequencies f_K (f_M / f_K)^s on the Mindlin mode shapes), and the factor c
-#: on the frequencies of the in-plane modes added to the plate.
-DISC_CHANGES = ("disc_rotational_stiffness", "disc_shear_flexibility", "disc_in_plane_factor")
-
-#: Relative frequency uncertainty assumed for a row without ``uncertainty_hz`` (typical modal-test scatter).
-DEFAULT_REL_UNCERTAINTY = 0.005
 #: Disc modes are predicted up to this multiple of the highest observed disc frequency (effects
 #: such as a soft hub lower frequencies into the observed range).
 _DISC_SPAN = 2.0
 #: Brake modes are predicted up to this multiple of the highest observed frequency of the condition.
 _BRAKE_SPAN = 1.3
-
-
-@dataclass(frozen=True)
-class Condition:
-    """A test condition: kind, disc speed Omega (rad/s), friction coefficient mu, line pressure (Pa)."""
-
-    kind: str
-    omega: float = 0.0
-    mu: float = 0.0
-    pressure: float = float("nan")
-
-    def describe(self) -> str:
-        if self.kind == "disc_mode":
-            return "disc modal test"
-        if self.kind == "assembly_mode":
-            return "assembly modal test (Omega = 0, mu = 0)"
-        return f"squeal at Omega = {self.omega:g} rad/s, mu = {self.mu:g}"
-
-
-@dataclass(frozen=True)
-class Observations:
-    """Measurement rows as arrays (NaN where not known).
-
-    Attributes
-    ----------
-    frequency_hz, rel_sigma : ndarray
-        Frequency (Hz) and relative one-sigma uncertainty (``uncertainty_hz / frequency_hz``, or
-        :data:`DEFAULT_REL_UNCERTAINTY` where not given).
-    uncertainty_given : ndarray of bool
-    k, l : ndarray
-        Nodal circles and |nodal diameters| (NaN: not identified).
-    kind : ndarray of str
-    condition : ndarray of int
-        Index into *conditions*.
-    sigma_per_s : ndarray
-        Measured growth rate (1/s), NaN where not measured.
-    line : ndarray of int
-    label : ndarray of str
-    conditions : tuple of Condition
-    path : str
-    """
-
-    frequency_hz: np.ndarray
-    rel_sigma: np.ndarray
-    uncertainty_given: np.ndarray
-    k: np.ndarray
-    l: np.ndarray
-    kind: np.ndarray
-    condition: np.ndarray
-    sigma_per_s: np.ndarray
-    line: np.ndarray
-    label: np.ndarray
-    conditions: tuple
-    path: str = ""
-
-    def __post_init__(self):
-        n = len(self.frequency_hz)
-        for name in ("rel_sigma", "uncertainty_given", "k", "l", "kind", "condition", "sigma_per_s", "line", "label"):
-            if len(getattr(self, name)) != n:
-                raise ParameterError(f"{name}: expected ({n},) but found {np.shape(getattr(self, name))}")
-
-    def __len__(self) -> int:
-        return len(self.frequency_hz)
-
-    @classmethod
-    def from_measurements(cls, ms, *, omega: float = 0.01, mu: float = 0.7, pressure: float = 1e6) -> "Observations":
-        """From a :class:`~squeal.measurements.MeasurementSet`; *omega*, *mu*, *pressure* fill empty squeal cells."""
-        f = np.asarray(ms.frequency_hz, dtype=float)
-        if np.any(f <= 0):
-            i = int(np.argmax(f <= 0))
-            raise MeasurementError(f"{ms.path}:{int(ms.line[i])}: column 'frequency_hz': a frequency must be > 0")
-        u = np.asarray(ms.uncertainty_hz, dtype=float)
-        given = np.isfinite(u) & (u > 0)
-        rel = np.where(given, u / f, DEFAULT_REL_UNCERTAINTY)
-        conds, index, cond_id = [], {}, np.zeros(len(f), dtype=int)
-        for i, kind in enumerate(ms.kind):
-            if kind == "disc_mode":
-                c = Condition("disc_mode", math.nan, math.nan)
-            elif kind == "assembly_mode":
-                c = Condition("assembly_mode", 0.0, 0.0)
-            else:
-                om = ms.omega_rad_s[i]
-                m = ms.friction_coefficient[i]
-                p = ms.line_pressure_pa[i]
-                c = Condition("squeal", float(omega if np.isnan(om) else om), float(mu if np.isnan(m) else m),
-                              float(pressure if np.isnan(p) else p))
-            key = (c.kind, c.omega, c.mu, c.pressure) if c.kind == "squeal" else (c.kind,)
-            if key not in index:
-                index[key] = len(conds)
-                conds.append(c)
-            cond_id[i] = index[key]
-        return cls(f, rel, given, np.asarray(ms.nodal_circles, float), np.asarray(ms.nodal_diameters, float),
-                   np.asarray(ms.kind).astype(str), cond_id, np.asarray(ms.sigma_per_s, float),
-                   np.asarray(ms.line, int), np.asarray(ms.label, dtype=object), tuple(conds), str(ms.path))
-
-    def select(self, idx) -> "Observations":
-        idx = np.asarray(idx)
-        return dataclasses.replace(self, **{n: getattr(self, n)[idx] for n in (
-            "frequency_hz", "rel_sigma", "uncertainty_given", "k", "l", "kind", "condition", "sigma_per_s", "line", "label")})
-
-
-@dataclass(frozen=True)
-class Predictions:
-    """Predicted modes of every condition.
-
-    Attributes
-    ----------
-    frequency_hz : ndarray
-    kind : ndarray of str
-        The observation kind they answer (``disc_mode``, ``assembly_mode``, ``squeal``).
-    k, l : ndarray
-        Labels for the pairing (NaN: none; brake modes carry none).
-    condition : ndarray of int
-    sigma : ndarray
-        Real part of the eigenvalue (1/s) for brake modes, NaN for disc modes.
-    partner : ndarray of int
-        Index of the doublet partner (-1: none).
-    source : ndarray of str
-        ``out_of_plane``, ``in_plane`` (disc) or ``brake``.
-    family : ndarray
-        Nodal-diameter family for the grouping (|l| of a disc mode, the dominant disc nodal
-        diameter of a brake mode; NaN: none).
-    component : ndarray of str
-        Dominant component (``disc`` for the disc alone; the largest energy share for brake modes).
-    """
-
-    frequency_hz: np.ndarray
-    kind: np.ndarray
-    k: np.ndarray
-    l: np.ndarray
-    condition: np.ndarray
-    sigma: np.ndarray
-    partner: np.ndarray
-    source: np.ndarray
-    family: np.ndarray
-    component: np.ndarray
-
-    _FIELDS = ("frequency_hz", "kind", "k", "l", "condition", "sigma", "partner", "source", "family", "component")
-
-    def __post_init__(self):
-        n = len(self.frequency_hz)
-        for name in self._FIELDS[1:]:
-            if len(getattr(self, name)) != n:
-                raise ParameterError(f"{name}: expected ({n},) but found {np.shape(getattr(self, name))}")
-
-    def __len__(self) -> int:
-        return len(self.frequency_hz)
-
-    @property
-    def eligible(self) -> np.ndarray:
-        """Predictions that may pair: all (a squeal row without a measured growth rate takes only
-        unstable modes, sigma > 0; one with a measured rate any mode, its rate compared in the
-        residual: see :func:`squeal.studies.gap.pairing.pair`)."""
-        return np.ones(len(self), dtype=bool)
-
-    @staticmethod
-    def concatenate(parts) -> "Predictions":
-        parts = [p for p in parts if p is not None and len(p)]
-        if not parts:
-            return Predictions(*[np.zeros(0)] * 10)
-        out, offset = {}, 0
-        fixed = []
-        for p in parts:
-            part = p.partner.copy()
-            part[part >= 0] += offset
-            fixed.append(part)
-            offset += len(p)
-        for name in Predictions._FIELDS:
-            out[name] = np.concatenate([fixed[i] if name == "partner" else getattr(p, name) for i, p in enumerate(parts)])
-        return Predictions(**out)
-
-    def with_frequencies(self, f: np.ndarray, sigma: np.ndarray | None = None) -> "Predictions":
-        return dataclasses.replace(self, frequency_hz=np.asarray(f, float), sigma=self.sigma if sigma is None else sigma)
 
 
 class GapModel:
@@ -284,7 +93,8 @@ class GapModel:
         return self._brake
 
     def variant(self, disc: tuple = ()):
-        """The brake with its disc changed by *disc* (sorted ``(name, value)`` items of :data:`DISC_CHANGES`).
+        """The brake with its disc changed by *disc* (sorted ``(name, value)`` items of
+        :data:`~squeal.studies.gap.effects.DISC_CHANGES`).
 
         ``()`` is the base brake. Otherwise the base brake's reduced stationary model and contact set
         are coupled with the changed disc modes (:meth:`variant_disc`) and projected as the base
@@ -300,15 +110,13 @@ class GapModel:
         return self._variants[disc]
 
     def variant_disc(self, changes: dict):
-        """The disc modes of a variant: the configured plate's k and l (``nodal_circles``, ``max_nodal_diameters``) with
+        """The disc modes of a variant: the configured plate's k and l (``nodal_circles``, ``max_nodal_diameters``) changed by *changes*.
 
-        * ``disc_rotational_stiffness`` k_phi: the plate's inner edge ``InnerEdge(inf, k_phi)``;
-        * ``disc_shear_flexibility`` s > 0: the Mindlin modes of the same plate and edge
-          (:class:`~squeal.disc.MindlinPlate`, shear factor pi^2/12) with frequencies
-          ``omega_K^(1 - s) omega_M^s`` (the disc-level ``transverse_shear`` effect);
-        * ``disc_in_plane_factor`` c: plus the in-plane modes of the annulus
-          (:class:`~squeal.disc.InPlaneDisc`, clamped in-plane edge) with frequencies times c,
-          stacked by :class:`~squeal.disc.CombinedModes`.
+        *changes* holds brake changes of :data:`~squeal.studies.gap.effects.DISC_CHANGES`; each
+        one's effect varies the plate (:meth:`~squeal.studies.gap.effects.base.Effect.vary_plate`),
+        then the plate's out-of-plane modes (:meth:`~squeal.studies.gap.effects.base.Effect.vary_modes`),
+        and may add modes (:meth:`~squeal.studies.gap.effects.base.Effect.extra_modes`, stacked by
+        :class:`~squeal.disc.CombinedModes`), in the library's order.
         """
         d = self.cfg["disc"]
         if d.get("model", "plate") != "plate" or d.get("in_plane_modes", False):
@@ -320,61 +128,32 @@ class GapModel:
             name = sorted(unknown)[0]
             raise ParameterError(f"unknown disc change '{name}'{nearest(name, DISC_CHANGES)}")
         ks, L = list(d["nodal_circles"]), int(d["max_nodal_diameters"])
+        varied = [(e, float(changes[e.change])) for e in EFFECTS.values() if e.swaps_disc and e.change in changes]
         plate = self.plate
-        if "disc_rotational_stiffness" in changes:
-            plate = dataclasses.replace(plate, edge=InnerEdge(math.inf, float(changes["disc_rotational_stiffness"])))
+        for e, value in varied:
+            plate = e.vary_plate(plate, value)
         modes = plate.modes(nodal_circles=ks, max_nodal_diameters=L)
-        s = float(changes.get("disc_shear_flexibility", 0.0))
-        if s != 0.0:
-            thick = MindlinPlate.from_plate(plate).modes(nodal_circles=ks, max_nodal_diameters=L)
-            if not (np.array_equal(thick.k, modes.k) and np.array_equal(thick.l, modes.l)):
-                raise ParameterError("transverse_shear: the Mindlin and Kirchhoff mode sets differ in their (k, l) labels")
-            modes = dataclasses.replace(thick, omega=np.asarray(modes.omega) ** (1.0 - s) * np.asarray(thick.omega) ** s)
-        if "disc_in_plane_factor" in changes:
-            ip = InPlaneDisc.from_plate(plate).modes(nodal_circles=ks, max_nodal_diameters=L)
-            modes = CombinedModes((modes, dataclasses.replace(ip, omega=float(changes["disc_in_plane_factor"]) * ip.omega)))
-        return modes
-
-    #: The brake-level changes as parameters of the projected system: change -> (parameter, its value when absent).
-    BRAKE_PARAMETERS = {"pad_modulus": "pad_modulus", "stationary_damping": STATIONARY_DAMPING,
-                        "friction_slope": "friction_slope", "gyroscopic": "gyroscopic"}
+        for e, value in varied:
+            modes = e.vary_modes(modes, plate, value, ks, L)
+        extra = [m for m in (e.extra_modes(plate, value, ks, L) for e, value in varied) if m is not None]
+        return CombinedModes((modes, *extra)) if extra else modes
 
     def system(self, disc: tuple = (), names: tuple = ()):
         """The projected system of the :meth:`variant` brake with the terms of the brake-level changes *names*.
 
-        ``friction_slope`` adds the C term ``mu' diag(N_j) p / p0`` (:func:`velocity_slope_term`;
-        parameters ``friction_slope`` in s/m and ``line_pressure`` in Pa, p0 the configured line
-        pressure the static forces N_j were computed at), ``gyroscopic`` the K term ``g Omega^2 D``
-        with the Southwell coefficients D (parameter ``gyroscopic``, dimensionless); both 0 when
-        absent. Pad modulus and stationary damping ratio are parameters of the system already.
-        Built once per disc variant and set of changes.
+        Each change's effect adds its terms and parameters
+        (:meth:`~squeal.studies.gap.effects.base.Effect.add_terms`, in the library's order; changes
+        that swap the disc and unknown names add none). Built once per disc variant and set of
+        changes.
         """
-        key = (tuple(disc), tuple(sorted(set(names) & {"friction_slope", "gyroscopic"})))
+        effects = [e for e in EFFECTS.values() if not e.swaps_disc and e.change in set(names)]
+        key = (tuple(disc), tuple(e.name for e in effects))
         if key in self._terms:
             return self._terms[key]
         model = self.variant(disc)
-        V = model.projected.basis
-        brake = model.brake
         system = model.projected.system
-        if "stationary_damping" in names and STATIONARY_DAMPING not in system.parameter_names:
-            raise ParameterError("the damping effect needs modal stationary damping (found "
-                                 f"'{brake.stationary.damping.kind}')")
-        if "friction_slope" in key[1]:
-            area = math.pi * BrakeGeometry().piston_radius ** 2
-            p0 = float(self.cfg["contact"]["line_pressure_pa"])
-            forces = normal_forces(brake, p0, area)
-            system = system.add_terms(
-                C=AffineOperator.single(velocity_slope_term(brake, forces, V), f"friction_slope * line_pressure / {p0!r}"),
-                parameters=(Parameter("friction_slope", 0.0, "s/m", "slope of the friction coefficient with sliding speed"),
-                            Parameter("line_pressure", 0.0, "Pa", "brake line pressure", lower=0.0)))
-        if "gyroscopic" in key[1]:
-            n = brake.n
-            D = np.zeros((n, n))
-            sy = brake.disc_slice
-            # the same coefficient for +-l: the real form stays real
-            D[sy, sy] = np.diag(southwell_coefficients(self.plate, brake.disc))
-            system = system.add_terms(K=AffineOperator.single(V.T @ D @ V, "gyroscopic * Omega ** 2"),
-                                      parameters=(Parameter("gyroscopic", 0.0, "1", "scale of the spin stiffening"),))
+        for e in effects:
+            system = e.add_terms(system, model, self)
         self._terms[key] = system
         return system
 
@@ -386,9 +165,11 @@ class GapModel:
         cond : Condition
             ``assembly_mode`` (Omega = 0, mu = 0) or ``squeal`` (its Omega, mu and line pressure).
         changes : dict
-            ``pad_modulus`` (Pa), ``stationary_damping`` (ratio), ``friction_slope`` (s/m),
-            ``gyroscopic`` (dimensionless scale), and the disc changes of :data:`DISC_CHANGES`
-            (solved on the :meth:`variant` brake); absent keys keep the base model.
+            Brake changes of the effects (:data:`~squeal.studies.gap.effects.CHANGES`, each in its
+            effect's unit, e.g. ``pad_modulus`` in Pa): those that swap the disc are solved on the
+            :meth:`variant` brake, the others set parameters of the projected system
+            (:meth:`~squeal.studies.gap.effects.base.Effect.point_values`); absent keys keep the
+            base model.
         participation : bool
             Also the dominant component and disc nodal diameter of every mode (needs vectors).
 
@@ -407,11 +188,9 @@ class GapModel:
         for name, value in changes.items():
             if name in DISC_CHANGES:
                 continue
-            if name not in self.BRAKE_PARAMETERS:
+            if name not in CHANGES:
                 raise ParameterError(f"unknown brake change '{name}'")
-            values[self.BRAKE_PARAMETERS[name]] = float(value)
-            if name == "friction_slope":
-                values["line_pressure"] = cond.pressure if cond.kind == "squeal" else 0.0
+            values.update(CHANGES[name].point_values(float(value), cond))
         system = self.system(disc, tuple(changes))
         point = system.point(cond.mu, cond.omega, values or None)
         if participation:
@@ -519,14 +298,7 @@ class Context:
             if l != 0:
                 partner[i] = index[(int(k), -int(l))]
         self.disc_partner = partner
-        # doublets an asymmetry may split: those observed as two rows, or all when some rows carry no label
-        counts: dict = {}
-        for k, l in zip(k_obs, l_obs):
-            if np.isfinite(k) and np.isfinite(l):
-                counts[(int(k), int(l))] = counts.get((int(k), int(l)), 0) + 1
-        unlabelled = bool(np.any(~np.isfinite(l_obs)))
-        self.splittable = np.array([unlabelled or counts.get((int(k), int(n)), 0) >= 2
-                                    for k, n in zip(self.disc_k, self.disc_n)], dtype=bool)
+        self.disc_labels = (k_obs, l_obs)  # nodal circles and diameters of the disc observations (NaN: not identified)
         self._disc_base = Predictions(
             self.disc_f0.copy(), np.full(m, "disc_mode", dtype=object), self.disc_k.astype(float), self.disc_n.astype(float),
             np.full(m, self.disc_condition), np.full(m, np.nan), partner, np.full(m, "out_of_plane", dtype=object),
@@ -574,43 +346,3 @@ class Context:
         self._brake_cache[key] = out
         return out
 
-
-
-def spin_prestress(plate, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Radial and hoop membrane stress per unit rho Omega^2 (m^2) of the spinning annulus (plane stress).
-
-    Lame's solution u = A r + B / r - (1 - nu^2) rho Omega^2 r^3 / (8 E) with u(a) = 0 (held at the
-    hub) and sigma_r(b) = 0 (free rim).
-    """
-    a, b, nu = plate.inner_radius, plate.outer_radius, plate.poissons_ratio
-    # unknowns x = E/(1-nu^2) A (1+nu), y = E/(1-nu^2) B (1-nu), per unit rho Omega^2
-    lhs = np.array([[a / (1 + nu), 1 / (a * (1 - nu))], [1.0, -1 / b**2]])
-    rhs = np.array([a**3 / 8, (3 + nu) * b**2 / 8])
-    x, y = np.linalg.solve(lhs, rhs)
-    sr = x - y / r**2 - (3 + nu) * r**2 / 8
-    st = x + y / r**2 - (1 + 3 * nu) * r**2 / 8
-    return sr, st
-
-
-def southwell_coefficients(plate, disc) -> np.ndarray:
-    """lambda_m = d(omega_m^2)/d(Omega^2) of the centrifugal stiffening of each disc mode (1).
-
-    First-order (Rayleigh) geometric stiffness of the membrane prestress :func:`spin_prestress`
-    on the Kirchhoff shapes of *plate*: ``lambda = 2 pi h int (s_r R'^2 + s_t l^2 R^2 / r^2) r dr``
-    for mass-normalised modes (psi = R e^{il theta} / sqrt(rho h b^2)). Out-of-plane modes of other
-    disc models take the plate's value of their (k, l); in-plane modes 0.
-    """
-    r, w = np.polynomial.legendre.leggauss(200)
-    r = plate.inner_radius + 0.5 * (r + 1) * (plate.outer_radius - plate.inner_radius)
-    w = 0.5 * (plate.outer_radius - plate.inner_radius) * w
-    sr, st = spin_prestress(plate, r)
-    kinds = disc_kinds(disc)
-    ks = sorted({int(k) for k, t in zip(disc.k, kinds) if t == "out_of_plane"}) or [0]
-    L = int(max(abs(int(l)) for l in disc.l)) if len(disc.l) else 0
-    ref = plate.modes(nodal_circles=ks, max_nodal_diameters=L)
-    R, dR = ref.radial(r), ref.radial(r, derivative=1)
-    scale = 2 * math.pi / plate.outer_radius**2  # rho h (integral) / (rho h b^2) of the mass-normalised shapes
-    lam_ref = scale * ((sr * dR**2 + st * (ref.l[:, None] ** 2) * R**2 / r**2) * r * w).sum(axis=1)
-    table = {(int(k), int(l)): v for k, l, v in zip(ref.k, ref.l, lam_ref)}
-    return np.array([table.get((int(k), int(l)), 0.0) if t == "out_of_plane" else 0.0
-                     for k, l, t in zip(disc.k, disc.l, kinds)])
