@@ -25,7 +25,7 @@ import scipy.sparse as sps
 from .errors import ParameterError, nearest
 from .expression import Expression, as_expression
 
-__all__ = ["AffineOperator", "Parameter", "parameter_table"]
+__all__ = ["AffineOperator", "Parameter", "find_parameter", "parameter_table"]
 
 
 @dataclass(frozen=True)
@@ -77,6 +77,17 @@ class Parameter:
                    f"<= {self.upper:g}" if math.isinf(self.lower) else f"in [{self.lower:g}, {self.upper:g}]")
             raise ParameterError(f"{at}{self.name} must be {rng} {self.unit} but found {v:g}")
         return v
+
+
+def find_parameter(parameters: Iterable[Parameter], name: str, where: str = "", valid: str = "valid") -> Parameter:
+    """The parameter *name* among *parameters*; refused with the nearest name (prefixed by *where*)."""
+    parameters = tuple(parameters)
+    for p in parameters:
+        if p.name == name:
+            return p
+    names = [p.name for p in parameters]
+    at = f"{where}: " if where else ""
+    raise ParameterError(f"{at}unknown parameter '{name}'{nearest(name, names)}; {valid}: {names}")
 
 
 def parameter_table(parameters: Iterable[Parameter]) -> dict[str, Parameter]:

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..affine import AffineOperator, Parameter, parameter_table
+from ..affine import AffineOperator, Parameter, find_parameter, parameter_table
 from ..checks import finite
 from ..errors import ParameterError, nearest
 from .system import SecondOrderSystem
@@ -122,11 +122,7 @@ class ParametricSystem:
         return {p.name: p.value for p in self.parameters}
 
     def parameter(self, name: str) -> Parameter:
-        for p in self.parameters:
-            if p.name == name:
-                return p
-        raise ParameterError(f"unknown parameter '{name}'{nearest(name, self.parameter_names)}; "
-                             f"valid: {sorted(self.parameter_names)}")
+        return find_parameter(self.parameters, name)
 
     def with_parameters(self, **values: float) -> "ParametricSystem":
         """A copy with new nominal values (checked against each parameter's range)."""

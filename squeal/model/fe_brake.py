@@ -86,7 +86,7 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse as sps
 
-from ..affine import AffineOperator, Parameter
+from ..affine import AffineOperator, Parameter, find_parameter
 from ..core.parametric import MU, OMEGA, RESERVED, OperatingPoint, ParametricSystem
 from ..errors import ConfigError, ParameterError, nearest
 from ..expression import FUNCTIONS, Expression, ExpressionError
@@ -194,11 +194,7 @@ class FEBrake:
         return {p.name: p.value for p in self.parameters}
 
     def parameter(self, name: str) -> Parameter:
-        for p in self.parameters:
-            if p.name == name:
-                return p
-        raise ParameterError(f"{self.name}: unknown parameter '{name}'{nearest(name, self.parameter_names)}; "
-                             f"declared: {list(self.parameter_names)}")
+        return find_parameter(self.parameters, name, self.name, "declared")
 
     def point(self, values: Mapping[str, float] | None = None) -> OperatingPoint:
         """The operating point at the nominal values, with those of *values* replaced (range-checked).
