@@ -1,0 +1,612 @@
+"""Parametric reduction of a large quadratic eigenproblem over a box of parameters: one small basis per mode.
+
+For a model ``P(lambda; p) = lambda^2 M(p) + lambda D(p) + K(p)`` with affine terms (e.g. an
+imported FE brake, :mod:`squeal.model.fe_brake`) and the eigenvalues of interest in a region of
+the complex plane (:class:`~squeal.core.region.Region`), the eigenvectors of each mode move
+smoothly with the parameters p over their declared ranges. The paper's POD (Graebner et al. 2016)
+projects the whole model onto one basis of eigenvector snapshots; its size is the number of modes
+times the dimension of each mode's path, and the dense solve of the projected problem grows with
+its cube (a global basis of the TU Berlin M0 that reaches 1e-8 in the eigenvalues has ~220
+columns: about 0.5 s per evaluation on one core). Here each mode gets its own basis instead:
+
+Snapshots
+    At a snapshot point p_s the exact sparse solve (:func:`~squeal.core.region.solve_region`, or
+    any ``snapshot(M, D, K, region) -> (eigenvalues, vectors)``) gives every eigenpair in the
+    region widened by a margin (so that modes entering the region between snapshots are seen).
+    Each eigenpair is assigned to a mode by its shape (one-to-one, the largest total modal
+    assurance criterion with the modes' latest vectors, :func:`scipy.optimize.linear_sum_assignment`);
+    one whose best MAC is below ``min_mac`` starts a new mode.
+Blocks
+    A mode's basis V_b (real, orthonormal) spans the real and imaginary parts of its snapshot
+    eigenvectors; modes whose eigenvalues come closer than ``cluster_rtol`` share one block. Every
+    term is projected once, ``V_b^T A_i V_b``, so an evaluation at a new p is, per block, a
+    weighted sum of small matrices and one dense eigen solve of size 2 m_b (all blocks of one
+    size in one batched :func:`numpy.linalg.eig`); of the block's Ritz values those nearest its
+    modes' eigenvalues at the nearest snapshot are its modes' eigenvalues, and ``x = V_b y`` the
+    lifted eigenvector.
+Greedy choice of the snapshots by an error estimate
+    Starting from the ends and the middle of the box (its centre and corners in several
+    dimensions), the reduced model is evaluated at every training point, and each lifted pair
+    gets its backward error ``eta = ||P(lambda) x||_inf / ||(|lambda|^2 |M| + |lambda| |D| + |K|) |x| ||_inf``
+    (sparse products) and a first-order bound of its eigenvalue error
+    ``|d lambda| <~ eta * |w|^T (|lambda|^2 |M| + |lambda| |D| + |K|) |x| / |w^T P'(lambda) x|``
+    with ``w = V_b z`` the lifted left vector (``P_b(lambda)^T z = 0``). The next snapshot is the
+    training point of the largest error relative to the tolerances, until every estimate is within
+    them (``eigenvalue_rtol`` relative to the largest |lambda| in the region, ``backward_tol``) or
+    ``max_snapshots`` is reached (:attr:`ParametricReduction.converged` False).
+
+What the estimate cannot see: a mode that is outside the widened region at every snapshot but
+inside the region somewhere between them. The margin is checked against the largest motion of a
+mode between neighbouring snapshots (:attr:`ParametricReduction.margin_ok`). The accuracy at points
+that were not snapshots, against the exact solve, is measured by ``squeal bench fe-brake``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+import scipy.sparse as sps
+
+from ..errors import ParameterError, nearest
+from .eigen import Spectrum
+from .parametric import OperatingPoint, ParametricSystem, RESERVED
+from .region import Region, backward_errors, solve_region
+
+__all__ = ["ModeBlock", "ParametricReduction", "ReductionStep", "reduce_parametric", "region_snapshot",
+           "PairErrors", "pair_errors"]
+
+
+def region_snapshot(M, D, K, region: Region):
+    """The default snapshot solver: :func:`solve_region` (one covering pass) -> (eigenvalues, vectors)."""
+    r = solve_region(M, D, K, region, second_pass=False)
+    if not r.covered:
+        raise ParameterError(f"snapshot solve did not cover the region {region}")
+    return r.eigenvalues, r.vectors
+
+
+@dataclass(frozen=True)
+class ModeBlock:
+    """The basis of one mode (or of a cluster of close modes) and its projected terms.
+
+    Attributes
+    ----------
+    basis : ndarray (n, m)
+        Real, orthonormal columns spanning the real and imaginary parts of the modes' snapshot eigenvectors.
+    system : ParametricSystem
+        The model projected onto *basis* (``V^T A_i V`` for every term; m DOFs).
+    anchors : ndarray (n_snapshots, count) of complex
+        The block's modes' exact eigenvalues (1/s, rad/s) at each snapshot (NaN where a mode was not found).
+    starts : ndarray (n_snapshots, count, m) of complex
+        The modes' snapshot eigenvectors in the block's coordinates (``V^T x``; zero where not found).
+    modes : tuple of int
+        The numbers of the block's modes (in the order of the anchors' columns).
+    """
+
+    basis: np.ndarray
+    system: ParametricSystem
+    anchors: np.ndarray
+    starts: np.ndarray
+    modes: tuple = ()
+
+    def __post_init__(self):
+        if self.basis.ndim != 2 or self.basis.shape[1] != self.system.n:
+            raise ParameterError(f"mode block: basis {self.basis.shape} does not match the projected system ({self.system.n} DOFs)")
+
+    @property
+    def size(self) -> int:
+        return self.basis.shape[1]
+
+    @property
+    def count(self) -> int:
+        """Modes in this block."""
+        return self.anchors.shape[1]
+
+
+@dataclass(frozen=True)
+class ReductionStep:
+    """One greedy step: the snapshots added and the largest estimates over the training points after them."""
+
+    points: tuple
+    modes: int
+    max_eigenvalue_error: float
+    max_backward_error: float
+    seconds_snapshot: float
+    seconds_estimate: float
+
+
+@dataclass(frozen=True)
+class PairErrors:
+    """Backward errors and first-order eigenvalue error bounds of lifted pairs at one point."""
+
+    eigenvalues: np.ndarray
+    backward_errors: np.ndarray
+    eigenvalue_errors: np.ndarray
+
+
+def _abs_qep(system: ParametricSystem, point: OperatingPoint):
+    M, D, K = (sps.csr_matrix(A) if sps.issparse(A) else sps.csr_matrix(np.asarray(A)) for A in system.matrices(point))
+    return M, D, K
+
+
+def pair_errors(system: ParametricSystem, point: OperatingPoint, lam, X, W=None) -> PairErrors:
+    """Backward error of each pair (lam_j, X[:, j]) of the full *system* at *point*, and, with the left
+    vectors *W* (``w^T P(lam) ~ 0``), the first-order bound of the eigenvalue error (module docstring)."""
+    M, D, K = _abs_qep(system, point)
+    lam = np.atleast_1d(np.asarray(lam, dtype=complex))
+    eta = backward_errors(M, D, K, lam, X)
+    if W is None:
+        return PairErrors(lam, eta, np.full(lam.size, np.nan))
+    a = np.abs(lam)
+    aX, aW = np.abs(X), np.abs(W)
+    scale = np.sum(aW * ((abs(M) @ aX) * a**2 + (abs(D) @ aX) * a + abs(K) @ aX), axis=0)
+    deriv = np.abs(np.sum(W * ((M @ X) * (2 * lam) + D @ X), axis=0))
+    err = np.divide(eta * scale, deriv, out=np.full(lam.size, np.inf), where=deriv > 0)
+    return PairErrors(lam, eta, err)
+
+
+@dataclass(frozen=True, eq=False)
+class ParametricReduction:
+    """Mode-wise reduced model of a parametric QEP over a parameter box (module docstring).
+
+    Attributes
+    ----------
+    system : ParametricSystem
+        The full model (kept for lifting checks: :meth:`errors`).
+    region : Region
+        Where the eigenvalues are sought; :meth:`solve` returns those inside it.
+    ranges : tuple of (name, lower, upper)
+        The parameters varied (``mu``, ``Omega`` or named parameters) and their ranges.
+    base : OperatingPoint
+        The values of every other parameter.
+    blocks : tuple of ModeBlock
+    snapshots : tuple of dict
+        The snapshot points ({name: value} of the varied parameters), in the order taken.
+    steps : tuple of ReductionStep
+        The greedy history.
+    converged : bool
+        Every training estimate within the tolerances.
+    margin_ok : bool
+        The widened region's margin exceeds the largest motion of a mode between neighbouring snapshots.
+    seconds : float
+        Wall time of the build (s).
+    """
+
+    system: ParametricSystem
+    region: Region
+    ranges: tuple
+    base: OperatingPoint
+    blocks: tuple
+    snapshots: tuple
+    steps: tuple = ()
+    converged: bool = False
+    margin_ok: bool = True
+    seconds: float = 0.0
+    _pack: dict = field(default=None, init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        # every mode one entry of a batch: its block's terms padded to the largest block size
+        owner = [(b, c) for b, blk in enumerate(self.blocks) for c in range(blk.count)]
+        m_max = max((blk.size for blk in self.blocks), default=0)
+        n_snap = len(self.snapshots)
+        pack = {"owner": owner, "m": m_max,
+                "pad": np.ones((len(owner), m_max), bool),
+                "anchors": np.full((len(owner), n_snap), np.nan, complex),
+                "starts": np.zeros((len(owner), n_snap, m_max), complex)}
+        for key in ("M", "C", "K"):
+            n_terms = len(getattr(self.system, key).matrices)
+            pack[key] = np.zeros((n_terms, len(owner), m_max, m_max))
+        for i, (b, c) in enumerate(owner):
+            blk = self.blocks[b]
+            m = blk.size
+            pack["pad"][i, :m] = False
+            pack["anchors"][i] = blk.anchors[:, c]
+            pack["starts"][i, :, :m] = blk.starts[:, c, :]
+            for key in ("M", "C", "K"):
+                for j, A in enumerate(getattr(blk.system, key).matrices):
+                    if np.iscomplexobj(A) and pack[key].dtype != complex:
+                        pack[key] = pack[key].astype(complex)
+                    pack[key][j, i, :m, :m] = np.asarray(A)
+        object.__setattr__(self, "_pack", pack)
+
+    @property
+    def n(self) -> int:
+        return self.system.n
+
+    @property
+    def labels(self) -> tuple:
+        return self.system.labels
+
+    @property
+    def size(self) -> int:
+        """Total number of basis columns over the blocks."""
+        return sum(b.size for b in self.blocks)
+
+    @property
+    def modes(self) -> int:
+        return sum(b.count for b in self.blocks)
+
+    def point(self, values: Mapping[str, float] | None = None) -> OperatingPoint:
+        """The base point with the varied parameters of *values* replaced (checked against the ranges)."""
+        return _point(self.system, self.base, self.ranges, values or {})
+
+    def coordinates(self, point: OperatingPoint) -> np.ndarray:
+        v = point.parameter_values()
+        return np.array([(v[name] - lo) / (hi - lo) for name, lo, hi in self.ranges])
+
+    def _nearest_snapshot(self, point: OperatingPoint) -> np.ndarray:
+        """Snapshot indices ordered by distance to *point* in the box's unit coordinates."""
+        x = self.coordinates(point)
+        snaps = np.array([[ (s[name] - lo) / (hi - lo) for name, lo, hi in self.ranges] for s in self.snapshots])
+        return np.argsort(np.linalg.norm(snaps - x, axis=1), kind="stable")
+
+    def solve_modes(self, point: OperatingPoint, *, iterations: int = 8, method: str = "rqi"):
+        """Every tracked mode's eigenvalue and reduced right and left vectors at *point*.
+
+        Per mode, its block's projected QEP ``P_b(lambda) = lambda^2 M_b + lambda D_b + K_b`` (all
+        modes in one batch, padded to one size with decoupled DOFs far above the region) is solved
+        for the one eigenvalue of the mode: two-sided Rayleigh quotient iteration from its
+        eigenvalue and vector at the nearest snapshot (``method="rqi"``, locally cubic), with a
+        dense eigen solve of the block for the modes it does not converge for, or that solve for
+        every mode (``method="eig"``: the Ritz value nearest the anchor).
+
+        Returns
+        -------
+        (eigenvalues (nmodes,), X (nmodes, m), Y (nmodes, m))
+            Y holds left vectors, ``Y[i] @ P_b(lambda_i) ~ 0``. Mode i belongs to block
+            ``self._pack["owner"][i][0]`` (its first ``blocks[b].size`` entries are the coordinates).
+        """
+        if method not in ("rqi", "eig"):
+            raise ParameterError(f"solve_modes: method must be 'rqi' or 'eig' but found {method!r}")
+        pk = self._pack
+        values = point.parameter_values()
+        Mb, Db, Kb = (np.einsum("i,ibjk->bjk", np.array(getattr(self.system, key).weights(values)), pk[key])
+                      if pk[key].shape[0] else np.zeros(pk[key].shape[1:]) for key in ("M", "C", "K"))
+        order = self._nearest_snapshot(point)
+        lam0, x0 = _starts(pk["anchors"], pk["starts"], order)
+        big = (100.0 * np.nanmax(np.abs(pk["anchors"]), initial=1.0)) ** 2
+        i, j = np.nonzero(pk["pad"])
+        Mb, Kb = Mb.astype(np.result_type(Mb, Kb, Db)), Kb.astype(np.result_type(Mb, Kb, Db))
+        Mb[i, j, j], Kb[i, j, j] = 1.0, big
+        if method == "rqi":
+            lam, X, Y, ok = _rqi(Mb, Db, Kb, lam0, x0, iterations)
+        else:
+            lam, X, Y, ok = lam0.copy(), x0.copy(), x0.copy(), np.zeros(lam0.size, bool)
+        for k in np.flatnonzero(~ok):
+            lam[k], X[k], Y[k] = _nearest_ritz(Mb[k], Db[k], Kb[k], lam0[k])
+        return lam, X, Y
+
+    def solve(self, point: OperatingPoint, solver=None, left: bool = False, vectors: bool = True,
+              everything: bool = False, method: str = "rqi") -> Spectrum:
+        """The eigenvalues in the region at *point* (all tracked modes with *everything*), ascending in
+        frequency, with the lifted right (and *left*) vectors unless not *vectors*.
+
+        *solver* is accepted for the interface of :class:`~squeal.core.subspace.ProjectedSystem` and ignored.
+        """
+        lam, Xr, Yr = self.solve_modes(point, method=method)
+        keep = np.ones(lam.size, bool) if everything else self.region.contains(lam)
+        order = [i for i in np.argsort(lam.imag, kind="stable") if keep[i]]
+        lam = lam[order]
+        if not vectors and not left:
+            return Spectrum(lam, None, None, point, self.labels)
+        owner = self._pack["owner"]
+
+        def lift(R):
+            if not order:
+                return np.zeros((self.n, 0), complex)
+            Z = np.column_stack([self.blocks[owner[i][0]].basis @ R[i, : self.blocks[owner[i][0]].size] for i in order])
+            return Z / np.linalg.norm(Z, axis=0)
+
+        return Spectrum(lam, lift(Xr) if vectors else None, lift(Yr) if left else None, point, self.labels)
+
+    def errors(self, point: OperatingPoint, everything: bool = True) -> PairErrors:
+        """Backward errors and eigenvalue error bounds of the lifted pairs at *point* (sparse products with the full model)."""
+        s = self.solve(point, left=True, everything=everything)
+        return pair_errors(self.system, point, s.eigenvalues, s.vectors, s.left)
+
+
+def _starts(anchors: np.ndarray, starts: np.ndarray, order: np.ndarray):
+    """Per mode, its eigenvalue and reduced vector at the nearest snapshot where it was found."""
+    lam = np.empty(anchors.shape[0], complex)
+    X = np.empty((anchors.shape[0], starts.shape[2]), complex)
+    for i in range(anchors.shape[0]):
+        s = order[np.argmax(~np.isnan(anchors[i, order]))]
+        lam[i], X[i] = anchors[i, s], starts[i, s]
+    return lam, X
+
+
+def _rqi(M, D, K, lam, x, iterations: int):
+    """Batched two-sided Rayleigh quotient iteration for ``(lam^2 M + lam D + K) x = 0`` (one eigenvalue per batch entry).
+
+    Each step: ``x <- P(lam)^-1 P'(lam) x``, ``y <- P(lam)^-T P'(lam)^T y`` and lam the root of
+    ``y^T P(lam) x = 0`` nearest the current one. Converged: the small residual
+    ``||P(lam) x|| / ((|lam|^2 ||M|| + |lam| ||D|| + ||K||) ||x||)`` below 100 eps.
+    """
+    eps = np.finfo(float).eps
+    scale = lambda lam: (np.abs(lam) ** 2 * np.linalg.norm(M, axis=(1, 2)) + np.abs(lam) * np.linalg.norm(D, axis=(1, 2))
+                         + np.linalg.norm(K, axis=(1, 2)))
+    x = x / np.linalg.norm(x, axis=1, keepdims=True)
+    y = x.copy()
+    ok = np.zeros(lam.size, bool)
+    for _ in range(iterations):
+        P = lam[:, None, None] ** 2 * M + lam[:, None, None] * D + K
+        dP = 2 * lam[:, None, None] * M + D
+        try:
+            x = np.linalg.solve(P, np.einsum("bij,bj->bi", dP, x)[..., None])[..., 0]
+            y = np.linalg.solve(np.swapaxes(P, 1, 2), np.einsum("bji,bj->bi", dP, y)[..., None])[..., 0]
+        except np.linalg.LinAlgError:  # an exactly singular P(lam): lam is an eigenvalue to working precision
+            break
+        x = x / np.linalg.norm(x, axis=1, keepdims=True)
+        y = y / np.linalg.norm(y, axis=1, keepdims=True)
+        a = np.einsum("bi,bij,bj->b", y, M, x)
+        b = np.einsum("bi,bij,bj->b", y, D, x)
+        c = np.einsum("bi,bij,bj->b", y, K, x)
+        disc = np.sqrt(b * b - 4 * a * c)
+        r1, r2 = (-b + disc) / (2 * a), (-b - disc) / (2 * a)
+        lam = np.where(np.abs(r1 - lam) <= np.abs(r2 - lam), r1, r2)
+        res = np.linalg.norm(np.einsum("bij,bj->bi", lam[:, None, None] ** 2 * M + lam[:, None, None] * D + K, x), axis=1)
+        ok = res <= 100 * eps * scale(lam)
+        if ok.all():
+            break
+    return lam, x, y, ok & np.isfinite(lam)
+
+
+def _nearest_ritz(M, D, K, anchor):
+    """The Ritz value of one block nearest *anchor* by a dense eigen solve, with its right and left vectors."""
+    m = M.shape[0]
+    A = np.block([[np.zeros((m, m)), np.eye(m)], [-np.linalg.solve(M, K), -np.linalg.solve(M, D)]])
+    lam, Z = np.linalg.eig(A)
+    k = int(np.argmin(np.abs(lam - anchor)))
+    P = lam[k] ** 2 * M + lam[k] * D + K
+    return lam[k], Z[:m, k] / np.linalg.norm(Z[:m, k]), scipy.linalg.svd(P.T)[2][-1].conj()
+
+
+def _point(system: ParametricSystem, base: OperatingPoint, ranges, values: Mapping[str, float]) -> OperatingPoint:
+    names = [r[0] for r in ranges]
+    for name in values:
+        if name not in names:
+            raise ParameterError(f"parameter '{name}' is not varied by the reduction; varied: {names}")
+    full = base.parameter_values()
+    for name, lo, hi in ranges:
+        if name in values:
+            v = float(values[name])
+            if not lo - 1e-12 * abs(hi - lo) <= v <= hi + 1e-12 * abs(hi - lo):
+                raise ParameterError(f"parameter '{name}' = {v:g} is outside the reduction's range [{lo:g}, {hi:g}]")
+            full[name] = v
+    mu, omega = full.pop("mu"), full.pop("Omega")
+    return system.point(mu, omega, full)
+
+
+def _training(ranges, n_train: int) -> list[dict]:
+    """Chebyshev-Lobatto points per parameter; their tensor grid (at most 2 parameters), else a Halton set."""
+    d = len(ranges)
+    if d <= 2:
+        per = n_train if d == 1 else max(3, int(round(np.sqrt(n_train))))
+        t = 0.5 - 0.5 * np.cos(np.pi * np.arange(per) / (per - 1))
+        grid = itertools.product(*([t] * d))
+    else:
+        from scipy.stats import qmc
+
+        grid = qmc.Halton(d, seed=0).random(n_train)
+    return [{name: lo + (hi - lo) * float(u) for (name, lo, hi), u in zip(ranges, g)} for g in grid]
+
+
+def _initial(ranges) -> list[dict]:
+    d = len(ranges)
+    mid = {name: 0.5 * (lo + hi) for name, lo, hi in ranges}
+    if d == 1:
+        (name, lo, hi), = ranges
+        return [{name: lo}, mid, {name: hi}]
+    corners = [{name: (lo, hi)[b] for (name, lo, hi), b in zip(ranges, bits)} for bits in itertools.product((0, 1), repeat=d)]
+    return [mid] + corners
+
+
+def _widen(region: Region, margin: float) -> Region:
+    df = margin * (region.f_hi_hz - region.f_lo_hz)
+    ds = margin * (region.sigma_hi - region.sigma_lo)
+    return Region(max(0.0, region.f_lo_hz - df), region.f_hi_hz + df, region.sigma_lo - ds, region.sigma_hi + ds)
+
+
+def _orth(cols: list[np.ndarray], rtol: float) -> np.ndarray:
+    W = np.hstack([np.column_stack([c.real, c.imag]) for c in cols])
+    W = W / np.linalg.norm(W, axis=0)
+    U, s, _ = np.linalg.svd(W, full_matrices=False)
+    return U[:, s > rtol * s[0]]
+
+
+def reduce_parametric(system: ParametricSystem, region: Region, ranges: Mapping[str, tuple[float, float]], *,
+                      base: OperatingPoint | None = None, snapshot: Callable = region_snapshot,
+                      eigenvalue_rtol: float = 1e-9, backward_tol: float = 1e-10, margin: float = 0.05,
+                      n_train: int = 33, max_snapshots: int = 16, min_mac: float = 0.5, cluster_rtol: float = 0.0,
+                      basis_rtol: float = 1e-12, mapper=None, per_step: int = 1,
+                      progress=None) -> ParametricReduction:
+    """Build the mode-wise reduced model of *system* over *ranges* (module docstring).
+
+    Parameters
+    ----------
+    system : ParametricSystem
+        Real sparse (or dense) terms.
+    region : Region
+        Frequency band and growth-rate window of the eigenvalues kept.
+    ranges : mapping name -> (lower, upper)
+        The parameters varied (``"mu"``, ``"Omega"`` or named parameters of *system*), lower < upper.
+    base : OperatingPoint, optional
+        Values of the other parameters (default: mu = 0, Omega = 0 and the nominal values).
+    snapshot : callable
+        ``snapshot(M, D, K, region) -> (eigenvalues, vectors)``: every eigenpair in *region* (the
+        widened one); default :func:`region_snapshot`.
+    eigenvalue_rtol : float
+        Tolerance of the estimated eigenvalue errors, relative to the largest |lambda| in the region.
+    backward_tol : float
+        Tolerance of the lifted pairs' backward errors.
+    margin : float
+        The region is widened by this fraction of its width and height for the snapshots.
+    n_train : int
+        Training points per parameter (one parameter), about their total otherwise.
+    max_snapshots : int
+    min_mac : float
+        Smallest modal assurance criterion |x_a^H x_b|^2 / (|x_a|^2 |x_b|^2) between a snapshot
+        eigenvector and the latest one of the mode it is assigned to.
+    cluster_rtol : float
+        Modes closer than this relative distance at some snapshot share a block (0: never).
+    basis_rtol : float
+        Singular values of a block's snapshot matrix below this fraction of the largest are dropped.
+    mapper : callable, optional
+        ``mapper(fn, argument_tuples) -> list`` runs the snapshot solves of one step (default: one
+        after the other); e.g. a process pool, with *per_step* > 1.
+    per_step : int
+        Snapshots added per greedy step: the worst training points, no two neighbours.
+    progress : callable, optional
+        ``progress(message)`` per step.
+
+    Returns
+    -------
+    ParametricReduction
+    """
+    t0 = time.perf_counter()
+    say = progress or (lambda text: None)
+    valid = set(RESERVED) | set(system.parameter_names)
+    rng = []
+    for name, (lo, hi) in ranges.items():
+        if name not in valid:
+            raise ParameterError(f"reduction range: unknown parameter '{name}'{nearest(name, valid)}; valid: {sorted(valid)}")
+        lo, hi = float(lo), float(hi)
+        if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+            raise ParameterError(f"reduction range of '{name}' must be finite with lower < upper but found [{lo}, {hi}]")
+        rng.append((name, lo, hi))
+    if not rng:
+        raise ParameterError("reduction: give at least one parameter range")
+    if per_step < 1:
+        raise ParameterError(f"reduction: per_step must be >= 1 but found {per_step}")
+    rng = tuple(rng)
+    base = base or system.point(0.0, 0.0)
+    wide = _widen(region, margin)
+    training = _training(rng, n_train)
+    run = mapper or (lambda fn, args: [fn(*a) for a in args])
+    modes: list[dict] = []  # each: {"vectors": [x per snapshot], "eigs": {snapshot index: lam}}
+    snapshots: list[dict] = []
+    steps = []
+    batch = _initial(rng)
+    lam_max = 0.0
+    while True:
+        t = time.perf_counter()
+        points = [_point(system, base, rng, v) for v in batch]
+        solved = run(snapshot, [(*system.matrices(p), wide) for p in points])
+        for values, (lam, X) in zip(batch, solved):
+            say(f"snapshot {len(snapshots) + 1} at " + ", ".join(f"{k} = {v:.6g}" for k, v in values.items())
+                + f": {lam.size} eigenvalues")
+            _assign(modes, lam, X, len(snapshots), min_mac)
+            snapshots.append(dict(values))
+            inside = lam[region.contains(lam)]
+            lam_max = max(lam_max, float(np.abs(inside).max(initial=0.0)))
+        red = _assemble(system, region, rng, base, modes, snapshots, cluster_rtol, basis_rtol)
+        t_snap = time.perf_counter() - t
+        t = time.perf_counter()
+        scores, e_max, b_max = [], 0.0, 0.0
+        for tv in training:
+            if any(all(abs(tv[k] - s[k]) <= 1e-12 * (hi - lo) for k, lo, hi in rng) for s in snapshots):
+                continue
+            err = red.errors(_point(system, base, rng, tv), everything=False)
+            e = float(np.max(err.eigenvalue_errors, initial=0.0)) / (lam_max or 1.0)
+            b = float(np.max(err.backward_errors, initial=0.0))
+            e_max, b_max = max(e_max, e), max(b_max, b)
+            scores.append((max(e / eigenvalue_rtol, b / backward_tol), tv))
+        t_est = time.perf_counter() - t
+        steps.append(ReductionStep(tuple(dict(v) for v in batch), len(modes), e_max, b_max, t_snap, t_est))
+        say(f"estimate over {len(scores)} training points: eigenvalue error {e_max:.2e} (relative), "
+            f"backward error {b_max:.2e}; {len(modes)} modes, {red.size} basis columns")
+        worst = [sv for sv in sorted(scores, key=lambda x: -x[0]) if sv[0] > 1.0]
+        converged = not worst
+        if converged or len(snapshots) >= max_snapshots:
+            break
+        batch = _spread([tv for _, tv in worst], rng, min(per_step, max_snapshots - len(snapshots)), n_train)
+    margin_ok = _margin_ok(modes, snapshots, rng, region, wide)
+    return ParametricReduction(system, region, rng, base, red.blocks, tuple(snapshots), tuple(steps), converged,
+                               margin_ok, time.perf_counter() - t0)
+
+
+def _spread(candidates: list[dict], rng, count: int, n_train: int) -> list[dict]:
+    """The first *count* of *candidates* (worst first) that are not neighbours of one taken already."""
+    out = []
+    for c in candidates:
+        u = np.array([(c[k] - lo) / (hi - lo) for k, lo, hi in rng])
+        if all(np.linalg.norm(u - np.array([(o[k] - lo) / (hi - lo) for k, lo, hi in rng])) > 2.0 / n_train for o in out):
+            out.append(c)
+        if len(out) == count:
+            break
+    return out
+
+
+def _assign(modes, lam, X, s_index, min_mac):
+    """Append each snapshot pair to its mode, matched by shape (one-to-one, largest total MAC with the
+    mode's latest vector, at least *min_mac*); the rest start new modes."""
+    rows = cols = ()
+    if modes:
+        last = np.column_stack([m["vectors"][-1] for m in modes])
+        G = np.abs(X.conj().T @ last) ** 2 / np.outer(np.sum(np.abs(X) ** 2, axis=0), np.sum(np.abs(last) ** 2, axis=0))
+        rows, cols = scipy.optimize.linear_sum_assignment(-G)
+    taken = set()
+    for r, c in zip(rows, cols):
+        if G[r, c] >= min_mac:
+            modes[c]["vectors"].append(X[:, r])
+            modes[c]["eigs"][s_index] = lam[r]
+            taken.add(r)
+    for r in range(lam.size):
+        if r not in taken:
+            modes.append({"vectors": [X[:, r]], "eigs": {s_index: lam[r]}})
+
+
+def _assemble(system, region, rng, base, modes, snapshots, cluster_rtol, basis_rtol) -> ParametricReduction:
+    groups = _clusters(modes, len(snapshots), cluster_rtol)
+    blocks = []
+    for members in groups:
+        V = _orth([v for k in members for v in modes[k]["vectors"]], basis_rtol)
+        anchors = np.full((len(snapshots), len(members)), np.nan, complex)
+        starts = np.zeros((len(snapshots), len(members), V.shape[1]), complex)
+        for c, k in enumerate(members):
+            for (s, value), x in zip(modes[k]["eigs"].items(), modes[k]["vectors"]):
+                anchors[s, c] = value
+                starts[s, c] = V.T @ x
+        blocks.append(ModeBlock(V, system.project(V, labels=tuple(f"basis {i}" for i in range(V.shape[1]))), anchors,
+                                starts, tuple(members)))
+    return ParametricReduction(system, region, rng, base, tuple(blocks), tuple(snapshots))
+
+
+def _clusters(modes, n_snap, rtol) -> list[list[int]]:
+    """Modes whose eigenvalues come within *rtol* (relative) at a common snapshot, joined (union-find)."""
+    parent = list(range(len(modes)))
+
+    def find(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    if rtol > 0:
+        for s in range(n_snap):
+            present = [(k, m["eigs"][s]) for k, m in enumerate(modes) if s in m["eigs"]]
+            for (i, a), (j, b) in itertools.combinations(present, 2):
+                if abs(a - b) <= rtol * max(abs(a), abs(b)):
+                    parent[find(i)] = find(j)
+    groups = {}
+    for k in range(len(modes)):
+        groups.setdefault(find(k), []).append(k)
+    return list(groups.values())
+
+
+def _margin_ok(modes, snapshots, rng, region: Region, wide: Region) -> bool:
+    """The largest motion of a mode between snapshots neighbouring in the first varied parameter is within the margin."""
+    df = wide.omega_hi - region.omega_hi
+    ds = region.sigma_lo - wide.sigma_lo
+    name = rng[0][0]
+    for m in modes:
+        eigs = [m["eigs"][i] for i in sorted(m["eigs"], key=lambda i: snapshots[i][name])]
+        for a, b in zip(eigs, eigs[1:]):
+            if abs((a - b).imag) > df or abs((a - b).real) > ds:
+                return False
+    return True
