@@ -19,6 +19,7 @@ import time
 
 import numpy as np
 import scipy.linalg
+import scipy.sparse as sps
 
 from squeal.errors import nearest
 from squeal.core.system import SecondOrderSystem
@@ -26,6 +27,7 @@ from squeal.core.system import SecondOrderSystem
 from .errors import IntegrationLimitError, TransientError
 from .filtering import FilterLog
 from .integrate import Limits, Response, check_state, choose_method, integrate, sample_times, spectral_radius
+from .rational import PadeStepper
 
 __all__ = ["LinearModel", "simulate_system", "simulate", "mode_state", "random_state", "dof_state",
            "brake_observation", "benchmark_expm"]
@@ -171,7 +173,7 @@ def _initial(model: LinearModel, z0) -> np.ndarray:
 def simulate_system(system: SecondOrderSystem, z0, t_end: float, *, dt: float | None = None,
                     n_samples: int | None = None, observe=None, labels=None, method: str = "auto",
                     rtol: float = 1e-10, limits: Limits = Limits(), keep_state: bool = False,
-                    model: LinearModel | None = None, spectral_filter=None) -> Response:
+                    model: LinearModel | None = None, spectral_filter=None, pade_order: int = 2) -> Response:
     """Integrate ``M x'' + C x' + K x = 0`` from ``z0 = [x0, v0]`` over ``[0, t_end]``.
 
     Parameters
@@ -186,31 +188,63 @@ def simulate_system(system: SecondOrderSystem, z0, t_end: float, *, dt: float | 
         Physical quantities ``observe @ x`` to record (default: every DOF).
     labels : names of the observed quantities.
     method : ``solve_ivp`` method (``"DOP853"``, ``"RK45"``, ``"Radau"``, ...), ``"expm"`` (exact
-        propagator on the sample grid) or ``"auto"``: DOP853, or ``"expm"`` when the explicit
-        stability limit would need more than 20 000 steps (:func:`~transient.integrate.choose_method`).
-    rtol : relative tolerance.
+        propagator on the sample grid), ``"pade"`` (implicit [m/m] Pade stepping on the sample grid
+        with sparse LUs of ``M + c C + c^2 K``, :class:`~transient.rational.PadeStepper`: never forms the
+        dense state matrix) or ``"auto"``: ``"pade"`` when M, C or K is sparse, else DOP853, or
+        ``"expm"`` when the explicit stability limit would need more than 20 000 steps
+        (:func:`~transient.integrate.choose_method`).
+    rtol : relative tolerance (``solve_ivp`` methods).
     limits : :class:`~transient.integrate.Limits`.
     keep_state : also return the state history.
     model : a prepared :class:`LinearModel` of *system* (reuse across runs).
     spectral_filter : :class:`~transient.filtering.SpectralFilter`, optional
         Exact stepping restricted to its invariant subspace (see :mod:`transient.filtering`);
         ``Response.extra["filter"]`` holds the :class:`~transient.filtering.FilterLog`.
+    pade_order : m of the [m/m] approximant for ``"pade"``; ``Response.extra["pade"]`` holds its
+        :class:`~transient.rational.PadeLog`.
     """
+    if method == "pade" or (method == "auto" and model is None and spectral_filter is None
+                            and any(sps.issparse(a) for a in (system.M, system.C, system.K))):
+        return _simulate_pade(system, z0, t_end, dt, n_samples, observe, labels, pade_order, limits, keep_state,
+                              spectral_filter)
     model = model or LinearModel(system)
     t = sample_times(t_end, dt, n_samples)
     z0 = _initial(model, z0)
     Z, nfev, seconds, method = _run(model, z0, t, method, rtol, limits, "Eq. 24 integration", spectral_filter)
-    X = Z[:, : model.n]
-    if observe is None:
-        obs, labels = X, tuple(labels or system.labels)
-    else:
-        observe = np.asarray(observe)
-        obs = X @ observe.T
-        labels = tuple(labels or (f"output {i}" for i in range(observe.shape[0])))
+    obs, labels = _observed(system, Z[:, : model.n], observe, labels)
     disp, res = _real("displacement", obs)
     extra = {} if spectral_filter is None else {"filter": model.filter_log}
     return Response(t, disp, labels, frame="system", method=method, nfev=nfev, wall_time=seconds,
                     imag_residual=res, state=Z if keep_state else None, extra=extra)
+
+
+def _observed(system, X, observe, labels):
+    if observe is None:
+        return X, tuple(labels or system.labels)
+    observe = np.asarray(observe)
+    return X @ observe.T, tuple(labels or (f"output {i}" for i in range(observe.shape[0])))
+
+
+def _simulate_pade(system, z0, t_end, dt, n_samples, observe, labels, order, limits, keep_state, spectral_filter):
+    if spectral_filter is not None:
+        raise TransientError("the spectral filter needs the dense state matrix: use method='expm', not 'pade'")
+    t = sample_times(t_end, dt, n_samples)
+    n = system.n
+    z0 = check_state("initial state", z0, 2 * n)
+    if not np.any(z0):
+        raise TransientError("the initial state is zero; the linear response would stay zero")
+    stepper = PadeStepper(system, float(t[1] - t[0]), order=order)
+    start = time.perf_counter()
+    if observe is not None:
+        observe = observe.toarray() if sps.issparse(observe) else np.asarray(observe)
+        labels = tuple(labels or (f"output {i}" for i in range(observe.shape[0])))
+    obs, Z = stepper.propagate(z0, t, observe=observe, keep_state=keep_state,
+                               wall_time=max(limits.wall_time - stepper.setup_seconds, 1e-9))
+    seconds = time.perf_counter() - start + stepper.setup_seconds
+    labels = tuple(labels or system.labels)
+    disp, res = _real("displacement", obs)
+    return Response(t, disp, labels, frame="system", method=f"pade{order}", nfev=t.size - 1, wall_time=seconds,
+                    imag_residual=res, state=Z, extra={"pade": stepper.log(t.size - 1)})
 
 
 def brake_observation(brake) -> tuple[np.ndarray, tuple[str, ...]]:

@@ -28,18 +28,22 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse as sps
 
-from squeal.core.eigen import solve_standard, spectrum
+from squeal.core.eigen import Spectrum, solve_standard, spectrum
+from squeal.core.system import SecondOrderSystem
 
 from .discframe import DiscFrameModel
 from .errors import NoUnstableModeError, TransientError
 from .estimate import EnvelopeFit, ModeEstimate, envelope_fit, estimate_mode
 from .integrate import Limits, Response
-from .linear import LinearModel, mode_state, simulate
+from .linear import LinearModel, mode_state, simulate, simulate_system
 from .filtering import band_filter
+from .rational import pade_inverse
 from squeal.io import atomic_write
 
-__all__ = ["ModeCheck", "VerificationResult", "verify", "check_arguments", "plot_verification", "span_for"]
+__all__ = ["ModeCheck", "VerificationResult", "verify", "verify_system", "check_arguments", "plot_verification",
+           "span_for", "integration_sigma_bound"]
 
 
 @dataclass(frozen=True)
@@ -52,6 +56,12 @@ class ModeCheck:
     index : position of the mode in the spectrum of the point (after the band selection, if any).
     filter_removed : with a spectral filter, the largest fraction of the state removed by one
         projection in either simulation (rounding and integrator error only: ~1e-11..1e-7).
+    sigma_bound : resolution (1/s) of the measured sigma (``eq24``): the estimator's data-based
+        spread plus the integrator's bound (:func:`integration_sigma_bound`). A difference from
+        the prediction below it cannot be resolved by the record.
+
+    For :func:`verify_system` ``eq24`` / ``eq24_response`` are the estimate and record of the
+    integrated system itself (there is no Eq. 24 and no disc frame).
     """
 
     index: int
@@ -59,12 +69,13 @@ class ModeCheck:
     noise_index: float
     eq24: ModeEstimate
     eq24_response: Response
-    disc_frame: ModeEstimate | None
-    disc_response: Response | None
-    trajectory_difference: float | None
-    envelope: EnvelopeFit | None
-    disc_envelope: EnvelopeFit | None
+    disc_frame: ModeEstimate | None = None
+    disc_response: Response | None = None
+    trajectory_difference: float | None = None
+    envelope: EnvelopeFit | None = None
+    disc_envelope: EnvelopeFit | None = None
     filter_removed: float | None = None
+    sigma_bound: float | None = None
 
     @staticmethod
     def _rel(a: float, b: float) -> float:
@@ -78,6 +89,16 @@ class ModeCheck:
     @property
     def omega_error(self) -> float:
         return self._rel(self.eq24.omega, self.predicted.imag)
+
+    def resolved(self, sigma_tol: float = 0.02) -> bool:
+        """The record resolves sigma to *sigma_tol* relative: ``sigma_bound <= sigma_tol |sigma_predicted|``
+        (True when no bound is known)."""
+        return self.sigma_bound is None or self.sigma_bound <= sigma_tol * abs(self.predicted.real)
+
+    @property
+    def growth_confirmed(self) -> bool | None:
+        """The record shows the mode grows: measured sigma above its resolution (None without a bound)."""
+        return None if self.sigma_bound is None else bool(self.eq24.sigma > self.sigma_bound)
 
     @property
     def disc_sigma_error(self) -> float | None:
@@ -100,6 +121,8 @@ class ModeCheck:
             "sigma_rel_error": self.sigma_error, "omega_rel_error": self.omega_error,
             "disc_sigma_rel_error": self.disc_sigma_error, "disc_omega_rel_error": self.disc_omega_error,
             "trajectory_difference": self.trajectory_difference, "filter_removed": self.filter_removed,
+            "sigma_bound": self.sigma_bound, "resolved": self.resolved(), "growth_confirmed": self.growth_confirmed,
+            "method": self.eq24_response.method,
             "t_end": float(self.eq24_response.t[-1]), "samples": int(self.eq24_response.t.size),
             "seconds_eq24": self.eq24_response.wall_time,
             "seconds_disc_frame": None if self.disc_response is None else self.disc_response.wall_time,
@@ -110,6 +133,7 @@ class ModeCheck:
 class VerificationResult:
     """Predicted against simulated modes at one operating point.
 
+    point : the OperatingPoint (None for :func:`verify_system` without one).
     stable : True when no mode passed the threshold and the least-damped ones were checked.
     """
 
@@ -120,9 +144,10 @@ class VerificationResult:
     notes: tuple = field(default=())
 
     def passed(self, sigma_tol: float = 0.02, omega_tol: float = 1e-3, disc_sigma_tol: float = 0.03) -> bool:
-        """Every check within the tolerances of issue 5 (relative)."""
+        """Every check within the tolerances of issue 5 (relative), and resolved to *sigma_tol*
+        (:meth:`ModeCheck.resolved`: a record that cannot resolve sigma confirms nothing)."""
         for c in self.checks:
-            if not (c.sigma_error <= sigma_tol and c.omega_error <= omega_tol):
+            if not (c.sigma_error <= sigma_tol and c.omega_error <= omega_tol and c.resolved(sigma_tol)):
                 return False
             if c.disc_frame is not None and not c.disc_sigma_error <= disc_sigma_tol:
                 return False
@@ -131,9 +156,8 @@ class VerificationResult:
     def table(self) -> str:
         """A plain-text table: predicted and simulated sigma, omega and relative errors."""
         head = (f"{'f_Hz':>10} {'sigma_pred':>11} {'sigma_eq24':>11} {'rel':>8} {'sigma_disc':>11} {'rel':>8} "
-                f"{'omega_rel':>9} {'disc_om':>9} {'traj':>8}")
-        rows = [f"mu = {self.point.mu:g}, Omega = {self.point.omega:g} rad/s"
-                + (" (stable: least-damped modes)" if self.stable else ""), head]
+                f"{'omega_rel':>9} {'disc_om':>9} {'traj':>8} {'sig_bound':>9}")
+        rows = [_where(self.point) + (" (stable: least-damped modes)" if self.stable else ""), head]
         for c in self.checks:
             d = c.disc_frame
             rows.append(
@@ -141,12 +165,15 @@ class VerificationResult:
                 f"{c.sigma_error:>8.1e} {(d.sigma if d else float('nan')):>11.5g} "
                 f"{(c.disc_sigma_error if d else float('nan')):>8.1e} {c.omega_error:>9.1e} "
                 f"{(c.disc_omega_error if d else float('nan')):>9.1e} "
-                f"{(c.trajectory_difference if c.trajectory_difference is not None else float('nan')):>8.1e}"
+                f"{(c.trajectory_difference if c.trajectory_difference is not None else float('nan')):>8.1e} "
+                f"{(c.sigma_bound if c.sigma_bound is not None else float('nan')):>9.2e}"
             )
         return "\n".join(rows)
 
     def to_dict(self) -> dict:
-        return {"mu": self.point.mu, "omega": self.point.omega, "parameters": dict(self.point.values),
+        p = self.point
+        return {"mu": getattr(p, "mu", None), "omega": getattr(p, "omega", None),
+                "parameters": dict(p.values) if p is not None else {},
                 "stable": self.stable, "seconds": self.seconds, "notes": list(self.notes),
                 "passed": self.passed(), "modes": [c.to_dict() for c in self.checks]}
 
@@ -223,8 +250,7 @@ def verify(brake, point, *, top: int = 3, noise_index_threshold: float = 0.0, ba
         # non-causal (the conjugate roots grow), so a record cannot confirm its eigenvalues
         raise TransientError("structural (hysteretic) damping has no time-domain form: verify a model with modal, "
                              "Rayleigh or matrix damping ([stationary.damping] kind)")
-    if stable not in ("error", "least_damped"):
-        raise TransientError(f"stable must be 'error' or 'least_damped' but found '{stable}'")
+    _check_stable(stable)
     thr = float(noise_index_threshold)
     if spectral_filter not in ("auto", "band", "none"):
         raise TransientError(f"spectral_filter must be 'auto', 'band' or 'none' but found '{spectral_filter}'")
@@ -251,20 +277,7 @@ def verify(brake, point, *, top: int = 3, noise_index_threshold: float = 0.0, ba
         spec = spec.band(lo, hi)
         if len(spec) == 0:
             raise NoUnstableModeError(f"no mode at all in the band {lo:g}-{hi:g} Hz")
-    unstable = spec.unstable()
-    unstable = unstable[spec.noise_index[unstable] > thr]
-    is_stable = unstable.size == 0
-    if is_stable:
-        if stable == "error":
-            raise NoUnstableModeError(
-                f"no unstable mode to verify at mu = {point.mu:g}, Omega = {point.omega:g} rad/s "
-                f"(noise index threshold {thr:g}; largest noise index {spec.noise_index.max():.3g}); "
-                "use stable='least_damped' to check the decay of the least-damped modes"
-            )
-        chosen = np.argsort(-spec.sigma, kind="stable")[:top]
-        notes.append("no unstable mode: the least-damped modes are checked (decay)")
-    else:
-        chosen = unstable[:top]
+    chosen, is_stable = _choose(spec, top, thr, stable, _where(point), notes)
     model = LinearModel(system)
     flt = None
     if cut_hz is not None and spectral_filter == "band":
@@ -282,18 +295,17 @@ def verify(brake, point, *, top: int = 3, noise_index_threshold: float = 0.0, ba
         raise TransientError(f"filter_cutoff_hz = {cut_hz:g} Hz lies below a mode to verify: raise it above the band")
     df_model = DiscFrameModel.from_brake(brake, point, disc=disc, damping=damping) if disc_frame else None
     df_flt = None if (flt is None or df_model is None) else df_model.ground_filter(brake, flt)
-    checks = []
-    for i, lam, t_end, dt in plans:
-        z0 = mode_state(lam, spec.vectors[:, i])
-        r24 = simulate(brake, point, z0, t_end, dt=dt, method=method, rtol=rtol, limits=limits, model=model,
-                       spectral_filter=flt)
-        e24 = estimate_mode(r24.t, r24.displacement)
-        env = _envelope(r24)
+
+    def run(i, lam, z0, t_end, dt):
+        return simulate(brake, point, z0, t_end, dt=dt, method=method, rtol=rtol, limits=limits, model=model,
+                        spectral_filter=flt)
+
+    def disc_frame_check(i, lam, z0, r24, env):
         rdf = edf = diff = envd = None
         if df_model is not None:
             n_df = r24.t.size
             if disc_frame_cycles is not None:
-                n_df = min(n_df, int(math.ceil(float(disc_frame_cycles) * 2 * math.pi / lam.imag / dt)) + 1)
+                n_df = min(n_df, int(math.ceil(float(disc_frame_cycles) * 2 * math.pi / lam.imag / r24.dt)) + 1)
             rdf = df_model.simulate(df_model.state_from_brake(brake, z0), float(r24.t[n_df - 1]), n_samples=n_df,
                                     method=method, rtol=rtol, limits=limits, spectral_filter=df_flt)
             edf = estimate_mode(rdf.t, rdf.displacement)
@@ -303,10 +315,174 @@ def verify(brake, point, *, top: int = 3, noise_index_threshold: float = 0.0, ba
         removed = None
         if flt is not None:
             removed = max(r.extra["filter"].max_removed for r in (r24, rdf) if r is not None)
-        checks.append(ModeCheck(int(i), lam, float(spec.noise_index[i]), e24, r24, edf, rdf, diff, env, envd, removed))
+        return dict(disc_frame=edf, disc_response=rdf, trajectory_difference=diff, disc_envelope=envd,
+                    filter_removed=removed)
+
+    checks = _check_modes(spec, plans, run, rtol, disc_frame_check)
     if flt is not None and checks:
         notes.append(f"largest fraction of the state removed by one projection: {max(c.filter_removed for c in checks):.2g}")
     return VerificationResult(point, tuple(checks), is_stable, time.perf_counter() - start, tuple(notes))
+
+
+def verify_system(system: SecondOrderSystem, eigenvalues, vectors, *, point=None, top: int = 3,
+                  noise_index_threshold: float = 0.0, stable: str = "error", growth: float = 1.0,
+                  min_cycles: float = 40, max_cycles: float = 300, samples_per_period: int = 16,
+                  method: str = "auto", rtol: float = 1e-10, limits: Limits = Limits(), channels: int = 8,
+                  sigma_max: float | None = None, pade_order: int = 2) -> VerificationResult:
+    """Verify predicted unstable modes of a (large, sparse) second-order system by time integration.
+
+    ``M x'' + C x' + K x = 0`` (``system``, e.g. an imported FE brake at one point:
+    ``FEBrake.system.at(FEBrake.point(...))``) is integrated, untransformed, from the real part of
+    each chosen mode's state ``Re[phi, lambda phi]``; sigma and omega are read from the record by
+    the matrix pencil (:func:`~transient.estimate.estimate_mode`) and compared with the prediction,
+    with the resolution :attr:`ModeCheck.sigma_bound` (estimator spread plus integrator bound).
+    A sparse system is stepped by the implicit [m/m] Pade scheme on the sample grid (sparse LUs of
+    ``M + c C + c^2 K``, no dense state matrix, :class:`~transient.rational.PadeStepper`): stable at
+    any step however high the model's top frequency, and with an error of sigma relative to sigma
+    (1.6e-4 at 16 samples per period, m = 2), so that growth rates far below the integrator's
+    absolute accuracy of other schemes stay resolvable.
+
+    Parameters
+    ----------
+    system : SecondOrderSystem
+        Real (or complex) M, C, K, dense or scipy.sparse.
+    eigenvalues : array (m,) of complex
+        Predicted eigenvalues (1/s, rad/s), e.g. ``RegionSolve.eigenvalues``; those with omega <= 0 are ignored.
+    vectors : array (n, m)
+        Their right eigenvectors (displacement part), e.g. ``RegionSolve.vectors``.
+    point : OperatingPoint, optional
+        Recorded in the result.
+    top : how many unstable modes (largest noise index first).
+    noise_index_threshold : only modes with noise index above it count as unstable.
+    stable : ``"error"`` (no unstable mode -> :class:`NoUnstableModeError`) or ``"least_damped"``.
+    growth, min_cycles, max_cycles, samples_per_period : span and sampling (:func:`span_for`).
+    method : ``"auto"`` (``"pade"`` for a sparse system, else as :func:`~transient.linear.simulate_system`),
+        ``"pade"``, ``"expm"`` or a ``solve_ivp`` method.
+    rtol : relative tolerance of ``solve_ivp`` methods.
+    limits : bounds on every run.
+    channels : DOFs recorded per mode: those of the largest |phi| (the estimator uses their leading
+        principal components).
+    sigma_max : float, optional
+        Largest growth rate (1/s) of the whole model when known (e.g. from a wider region solve).
+        The spans are shortened so that faster-growing modes cannot overtake a record; only the
+        given eigenvalues (and this) are accounted for.
+    pade_order : m of the Pade scheme.
+
+    Returns
+    -------
+    VerificationResult
+    """
+    start = time.perf_counter()
+    check_arguments(top, noise_index_threshold)
+    _check_stable(stable)
+    if not (isinstance(channels, (int, np.integer)) and channels >= 1):
+        raise TransientError(f"channels must be an integer >= 1 but found {channels!r}")
+    lam = np.asarray(eigenvalues, dtype=complex).reshape(-1)
+    X = np.asarray(vectors)
+    if X.ndim != 2 or X.shape != (system.n, lam.size):
+        raise TransientError(f"vectors: expected shape ({system.n}, {lam.size}) (one column per eigenvalue) "
+                             f"but found {X.shape}")
+    if not (np.all(np.isfinite(lam)) and np.all(np.isfinite(X))):
+        raise TransientError("eigenvalues and vectors must be finite")
+    keep = np.flatnonzero(lam.imag > 0)
+    keep = keep[np.argsort(lam.imag[keep], kind="stable")]
+    if keep.size == 0:
+        raise NoUnstableModeError("no oscillating mode (omega > 0) among the eigenvalues given")
+    norms = np.linalg.norm(X[:, keep], axis=0)
+    if not np.all(norms > 0):
+        raise TransientError("an eigenvector is zero")
+    spec = Spectrum(lam[keep], X[:, keep] / norms, None, point, system.labels)
+    notes = []
+    sigma_top = float(spec.sigma.max())
+    if sigma_max is not None:
+        sigma_top = max(sigma_top, float(sigma_max))
+    else:
+        notes.append(f"spans account for the growth of the {spec.eigenvalues.size} modes given only "
+                     f"(largest sigma {sigma_top:.4g} 1/s; sigma_max= for faster modes outside them)")
+    chosen, is_stable = _choose(spec, top, float(noise_index_threshold), stable, _where(point), notes)
+    plans = _plans(spec, chosen, sigma_top, growth, min_cycles, max_cycles, samples_per_period, notes)
+    sparse = any(sps.issparse(a) for a in (system.M, system.C, system.K))
+    model = None if (sparse or method == "pade") else LinearModel(system)
+
+    def run(i, lam_i, z0, t_end, dt):
+        dofs = np.sort(np.argsort(-np.abs(spec.vectors[:, i]), kind="stable")[:channels])
+        P = np.zeros((dofs.size, system.n))
+        P[np.arange(dofs.size), dofs] = 1.0
+        return simulate_system(system, z0, t_end, dt=dt, observe=P, labels=[system.labels[j] for j in dofs],
+                               method=method, rtol=rtol, limits=limits, model=model, pade_order=pade_order)
+
+    checks = _check_modes(spec, plans, run, rtol)
+    return VerificationResult(point, tuple(checks), is_stable, time.perf_counter() - start, tuple(notes))
+
+
+def _check_stable(stable) -> None:
+    if stable not in ("error", "least_damped"):
+        raise TransientError(f"stable must be 'error' or 'least_damped' but found '{stable}'")
+
+
+def _where(point) -> str:
+    if point is None:
+        return "the system"
+    return f"mu = {point.mu:g}, Omega = {point.omega:g} rad/s"
+
+
+def _choose(spec, top: int, threshold: float, stable: str, where: str, notes: list) -> tuple[np.ndarray, bool]:
+    """(indices into *spec* of the modes to check, no unstable mode) for :func:`verify` and :func:`verify_system`."""
+    unstable = spec.unstable()
+    unstable = unstable[spec.noise_index[unstable] > threshold]
+    if unstable.size:
+        return unstable[:top], False
+    if stable == "error":
+        raise NoUnstableModeError(
+            f"no unstable mode to verify at {where} (noise index threshold {threshold:g}; largest noise index "
+            f"{spec.noise_index.max():.3g}); use stable='least_damped' to check the decay of the least-damped modes"
+        )
+    notes.append("no unstable mode: the least-damped modes are checked (decay)")
+    return np.argsort(-spec.sigma, kind="stable")[:top], True
+
+
+def _check_modes(spec, plans, run, rtol: float, more=None) -> list:
+    """Per plan (index, lambda, t_end, dt): start the mode alone (:func:`mode_state`), ``run(i, lam, z0, t_end, dt)``
+    -> Response, estimate sigma and omega from its record with their resolution; ``more(i, lam, z0, response,
+    envelope)`` -> further :class:`ModeCheck` fields (the disc frame of :func:`verify`)."""
+    checks = []
+    for i, lam, t_end, dt in plans:
+        z0 = mode_state(lam, spec.vectors[:, i])
+        r = run(i, lam, z0, t_end, dt)
+        e = estimate_mode(r.t, r.displacement)
+        env = _envelope(r)
+        fields = more(i, lam, z0, r, env) if more is not None else {}
+        bound = e.sigma_err + integration_sigma_bound(r, e.eigenvalue, rtol)
+        checks.append(ModeCheck(int(i), lam, float(spec.noise_index[i]), e, r, envelope=env, sigma_bound=bound,
+                                **fields))
+    return checks
+
+
+#: Unit round-off of float64.
+EPS = float(np.finfo(float).eps)
+
+
+def integration_sigma_bound(response: Response, lam: complex, rtol: float) -> float:
+    """Bound (1/s) on the error of a growth rate *lam* read from *response*, due to the integrator.
+
+    The record's log amplitude over the span T is off by at most a relative error ``e``, so its
+    slope by ``e / T``; plus, for the Pade stepping, the exact bias of the recurrence at *lam*:
+
+    * ``"pade<m>"``: ``|Re lam - Re lam*| + steps * max(eps, r) / T`` with ``R_m(h lam*) = e^(h lam)``
+      (:func:`~transient.rational.pade_inverse`): the exact error of the recurrence for a mode
+      recorded with the pole *lam* (the measured one), r the measured relative residual of a
+      step's solves (:class:`~transient.rational.PadeLog`);
+    * ``"expm"`` (exact propagator): ``steps * eps / T``;
+    * ``solve_ivp`` methods: ``nfev * rtol / T`` (local error ~rtol per step, fewer steps than evaluations).
+    """
+    T = float(response.t[-1])
+    log = response.extra.get("pade")
+    if log is not None:
+        bias = abs(complex(lam).real - pade_inverse(lam, log.dt, log.order).real)
+        return bias + (log.order + 1) * EPS * abs(complex(lam)) + log.steps * max(EPS, log.step_residual) / T
+    if response.method == "expm":
+        return (response.t.size - 1) * EPS / T
+    return response.nfev * float(rtol) / T
 
 
 def _plans(spec, chosen, sigma_top, growth, min_cycles, max_cycles, samples_per_period, notes):
@@ -374,8 +550,7 @@ def plot_verification(result: VerificationResult, path) -> None:
         raise TransientError("nothing to plot: the result has no checks")
     fig = Figure(figsize=(12, 3.3 * len(checks)))
     axes = fig.subplots(len(checks), 2, squeeze=False)
-    p = result.point
-    fig.suptitle(f"Time-domain verification, mu = {p.mu:g}, Omega = {p.omega:g} rad/s"
+    fig.suptitle(f"Time-domain verification, {_where(result.point)}"
                  + (" (stable: decay of the least-damped modes)" if result.stable else ""), fontsize=12)
     for row, c in zip(axes, checks):
         lam = c.predicted
