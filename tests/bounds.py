@@ -11,6 +11,7 @@ CPU seconds, not wall time, so that a loaded machine does not fail them.
 import numpy as np
 import scipy.linalg
 import scipy.sparse as sps
+import scipy.sparse.linalg as spla
 
 from squeal.core.eigen import backward_errors, condition_numbers, solve_pencil
 
@@ -47,3 +48,25 @@ def definite_residual_bounds(K, M, lam, X) -> np.ndarray:
     R = K @ X - (M @ X) * lam
     num = np.linalg.norm(scipy.linalg.solve_triangular(L, R, lower=True), axis=0)
     return num / np.linalg.norm(L.conj().T @ X, axis=0)
+
+
+def left_vectors(M, D, K, lam):
+    """Left eigenvectors (unit 2-norm) by two steps of inverse iteration with P(lam)^H (sparse LU)."""
+    rng = np.random.default_rng(7)
+    out = []
+    for z in lam:
+        lu = spla.splu(sps.csc_matrix((z * z * M + z * D + K).conj().T), permc_spec="MMD_AT_PLUS_A")
+        y = rng.standard_normal(M.shape[0]) + 0j
+        for _ in range(2):
+            y = lu.solve(y)
+            y /= np.linalg.norm(y)
+        out.append(y)
+    return np.array(out).T
+
+
+def error_bounds(M, D, K, lam, X, Y):
+    """First-order error bound of each computed eigenvalue: ||P(lam) x|| / |y^H (2 lam M + D) x| (unit x, y)."""
+    X = X / np.linalg.norm(X, axis=0)
+    R = (M @ X) * lam**2 + (D @ X) * lam + K @ X
+    dP = (M @ X) * (2 * lam) + D @ X
+    return np.linalg.norm(R, axis=0) / np.abs(np.sum(Y.conj() * dP, axis=0))

@@ -30,6 +30,8 @@ from squeal.core.eigencount import clear_contour, count_eigenvalues, splu_det_ph
 from squeal.core.region import Region, backward_errors, bench_region, solve_region, solve_region_dense, _first_gap
 from squeal.errors import ParameterError
 
+from bounds import error_bounds, left_vectors
+
 ROOT = Path(__file__).resolve().parents[1]
 _CANDIDATES = (ROOT / "examples" / "tu-berlin-m0", Path(os.environ.get("SQUEAL_SHARED", "/work/shared")) / "data" / "tu-berlin-m0")
 TU_DIR = next((p for p in _CANDIDATES if (p / "BMLL00.mat").exists()), None)
@@ -78,28 +80,6 @@ def tu_berlin(omega: float = 4 * np.pi):
 @pytest.fixture(scope="module")
 def tu():
     return tu_berlin()
-
-
-def left_vectors(M, D, K, lam):
-    """Left eigenvectors (unit 2-norm) by two steps of inverse iteration with P(lam)^H (sparse LU)."""
-    rng = np.random.default_rng(7)
-    out = []
-    for z in lam:
-        lu = spla.splu(sps.csc_matrix((z * z * M + z * D + K).conj().T), permc_spec="MMD_AT_PLUS_A")
-        y = rng.standard_normal(M.shape[0]) + 0j
-        for _ in range(2):
-            y = lu.solve(y)
-            y /= np.linalg.norm(y)
-        out.append(y)
-    return np.array(out).T
-
-
-def error_bounds(M, D, K, lam, X, Y):
-    """First-order error bound of each computed eigenvalue: ||P(lam) x|| / |y^H (2 lam M + D) x| (unit x, y)."""
-    X = X / np.linalg.norm(X, axis=0)
-    R = (M @ X) * lam**2 + (D @ X) * lam + K @ X
-    dP = (M @ X) * (2 * lam) + D @ X
-    return np.linalg.norm(R, axis=0) / np.abs(np.sum(Y.conj() * dP, axis=0))
 
 
 def assert_same_set(M, D, K, region, sparse, dense):

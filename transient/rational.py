@@ -154,7 +154,12 @@ class PadeStepper:
         return pade_discrete_eigenvalue(lam, self.dt, self.order)
 
     def step(self, x: np.ndarray, v: np.ndarray, measure: bool = False) -> tuple[np.ndarray, np.ndarray]:
-        """One step from displacements *x* and velocities *v*."""
+        """One step from displacements *x* and velocities *v* (a complex state of a real system: its
+        real and imaginary parts stepped separately)."""
+        if self.is_real and (np.iscomplexobj(x) or np.iscomplexobj(v)):
+            xr, vr = self.step(np.real(x), np.real(v), measure)
+            xi, vi = self.step(np.imag(x), np.imag(v))
+            return xr + 1j * xi, vr + 1j * vi
         sign = (-1.0) ** self.order
         xn, vn = sign * x, sign * v
         Mv, Kx = self.M @ v, self.K @ x
