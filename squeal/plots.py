@@ -53,8 +53,8 @@ def plot_noise_index(results, path, bands=None, shift_hz: float = 200.0, title: 
             ax.vlines(f, 0, a, color="tab:red", lw=2)
             ax.plot(f, a, "o", color="tab:red", ms=5)
             for i in np.argsort(-a)[:4]:
-                dom = r.participation[u[i]].dominant
-                ax.annotate(f"{1e3 * f[i]:.0f} Hz\n{dom}", (f[i], a[i]), textcoords="offset points", xytext=(4, 2), fontsize=7)
+                dom = f"\n{r.participation[u[i]].dominant}" if r.participation else ""
+                ax.annotate(f"{1e3 * f[i]:.0f} Hz{dom}", (f[i], a[i]), textcoords="offset points", xytext=(4, 2), fontsize=7)
             ax.set_ylim(0, 1.25 * a.max())
         else:
             ax.text(0.5, 0.5, "no unstable mode", transform=ax.transAxes, ha="center", color="0.4")

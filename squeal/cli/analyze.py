@@ -40,6 +40,8 @@ def run(args) -> int:
     check_output(outdir / "noise_index.png", "--out")
     say = progress_lines(args.quiet)
     model = build_model(case, progress=say)
+    if model.is_fe:
+        return _run_fe(model, case, outdir, json_path, say)
     info = model.info
     print(f"stationary DOFs {info['stationary_dofs']}"
           + (f", reduced {info['reduced_dofs']} ({info['fixed_interface_modes']} fixed-interface modes)" if "reduced_dofs" in info else "")
@@ -75,6 +77,48 @@ def run(args) -> int:
         print(f"  Omega = {r.spectrum.point.omega:g}, mu = {r.spectrum.point.mu:g}: {hits}/4 bands hit. {line}")
     with OutputSet():
         plot_noise_index(results, outdir / "noise_index.png", bands=table4_bands(), title="Predicted unstable modes")
+        write_json(json_path, out)
+    print(f"wrote {json_path} and {outdir / 'noise_index.png'}")
+    return 0
+
+
+def _run_fe(model, case, outdir, json_path, say) -> int:
+    """``squeal analyze`` on an imported FE brake: the exact region solve (or the reduction) at every operating point."""
+    from ..io import OutputSet, write_json
+    from ..model.build import fe_region, solve_point
+    from ..plots import plot_noise_index
+
+    cfg, brake = case.config, model.brake
+    region = fe_region(case)
+    print(f"FE brake '{brake.name}': {brake.n} DOFs, {len(brake.terms)} matrix terms; region {region.f_lo_hz:g}-"
+          f"{region.f_hi_hz:g} Hz x sigma {region.sigma_lo:g}..{region.sigma_hi:g} 1/s; "
+          + ("exact sparse region solve" if model.projected is None else
+             f"parametric reduction ({model.projected.modes} modes, {len(model.projected.snapshots)} snapshots)"))
+    results = []
+    for p in case.operating_points:
+        say(f"region solve mu = {p.mu:g}, Omega = {p.omega:g} rad/s")
+        results.append(solve_point(model, model.point(p.mu, p.omega), case.band_hz))
+    out = {"config": cfg.get("_path"), "model": {"name": brake.name, **model.info}, "band_hz": list(case.band_hz),
+           "sigma_range_per_s": [region.sigma_lo, region.sigma_hi], "operating_points": []}
+    for r in results:
+        s, p = r.spectrum, r.spectrum.point
+        u = s.unstable()
+        check = ""
+        if r.region is not None:
+            check = ("; coverage certified, both passes agree" if r.region.complete
+                     else f"; NOT complete (covered {r.region.covered}, {r.region.disagreements.size} disagreements)")
+        print(f"\nmu = {p.mu:g}, Omega = {p.omega:g} rad/s: {len(s)} eigenvalues in the region, {u.size} unstable{check}")
+        if u.size:
+            print(f"{'frequency_hz':>12} {'sigma_per_s':>12} {'omega_rad_s':>12} {'noise_index':>12} {'backward_error':>14}")
+        for i in u:
+            print(f"{s.frequency_hz[i]:>12.1f} {s.sigma[i]:>12.5g} {s.omega[i]:>12.6g} {s.noise_index[i]:>12.4g} "
+                  f"{r.backward_errors[i]:>14.2e}")
+        d = r.to_dict()
+        if r.region is not None:
+            d["complete"] = bool(r.region.complete)
+        out["operating_points"].append(d)
+    with OutputSet():
+        plot_noise_index(results, outdir / "noise_index.png", title=f"Unstable modes of {brake.name}")
         write_json(json_path, out)
     print(f"wrote {json_path} and {outdir / 'noise_index.png'}")
     return 0

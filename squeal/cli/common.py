@@ -68,9 +68,9 @@ def add_threads_option(subparsers) -> None:
 
 def load(args):
     """The configuration named by ``args.config`` (None: the built-in default), loaded and checked."""
-    from ..model.config import load_config
+    from ..model.fe_config import load_any_config
 
-    return load_config(getattr(args, "config", None))
+    return load_any_config(getattr(args, "config", None))
 
 
 def load_case(args):

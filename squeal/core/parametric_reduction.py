@@ -43,6 +43,7 @@ that were not snapshots, against the exact solve, is measured by ``squeal bench 
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import time
 from collections.abc import Callable, Mapping
@@ -231,9 +232,57 @@ class ParametricReduction:
     def modes(self) -> int:
         return sum(b.count for b in self.blocks)
 
-    def point(self, values: Mapping[str, float] | None = None) -> OperatingPoint:
-        """The base point with the varied parameters of *values* replaced (checked against the ranges)."""
-        return _point(self.system, self.base, self.ranges, values or {})
+    @property
+    def varied(self) -> tuple[str, ...]:
+        """Names of the varied parameters."""
+        return tuple(r[0] for r in self.ranges)
+
+    @property
+    def parameters(self) -> tuple:
+        """The full model's named parameters (``mu``, ``Omega`` excluded), nominal = the base values."""
+        base = dict(self.base.values)
+        return tuple(dataclasses.replace(p, value=base.get(p.name, p.value)) for p in self.system.parameters)
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        return self.system.parameter_names
+
+    @property
+    def nominal_values(self) -> dict[str, float]:
+        """{name: base value} of the named parameters (``mu``, ``Omega`` excluded)."""
+        return dict(self.base.values)
+
+    def point(self, mu: float | None = None, omega: float | None = None,
+              values: Mapping[str, float] | None = None) -> OperatingPoint:
+        """The base point with mu, Omega and named values replaced: as :meth:`ParametricSystem.point`
+        (mu and Omega default to the base's), refused unless :meth:`check` accepts it."""
+        new = dict(values or {})
+        if mu is not None:
+            new["mu"] = mu
+        if omega is not None:
+            new["Omega"] = omega
+        return _point(self.system, self.base, self.ranges, new)
+
+    def at_values(self, values: Mapping[str, float]) -> OperatingPoint:
+        """The point with {name: value} of varied parameters (``mu``/``Omega`` by these names)."""
+        return _point(self.system, self.base, self.ranges, values)
+
+    def check(self, point: OperatingPoint) -> None:
+        """Refuse *point* unless every varied parameter is in its range and every other one at its base value."""
+        v, b = point.parameter_values(), self.base.parameter_values()
+        for name, lo, hi in self.ranges:
+            if not lo - 1e-12 * abs(hi - lo) <= v[name] <= hi + 1e-12 * abs(hi - lo):
+                raise ParameterError(f"parameter '{name}' = {v[name]:g} is outside the reduction's range [{lo:g}, {hi:g}]")
+        for name, value in b.items():
+            if name not in self.varied and v.get(name, value) != value:
+                raise ParameterError(f"parameter '{name}' = {v[name]:g} differs from {value:g}, where the reduction holds it "
+                                     f"(it varies only {list(self.varied)}: reduce over '{name}' too)")
+
+    def fingerprint_arrays(self):
+        """The arrays a result of this reduction depends on (for a resume check)."""
+        for blk in self.blocks:
+            yield blk.basis
+            yield blk.anchors
 
     def coordinates(self, point: OperatingPoint) -> np.ndarray:
         v = point.parameter_values()
@@ -263,6 +312,7 @@ class ParametricReduction:
         """
         if method not in ("rqi", "eig"):
             raise ParameterError(f"solve_modes: method must be 'rqi' or 'eig' but found {method!r}")
+        self.check(point)
         pk = self._pack
         values = point.parameter_values()
         Mb, Db, Kb = (np.einsum("i,ibjk->bjk", np.array(getattr(self.system, key).weights(values)), pk[key])
@@ -367,17 +417,19 @@ def _nearest_ritz(M, D, K, anchor):
 
 
 def _point(system: ParametricSystem, base: OperatingPoint, ranges, values: Mapping[str, float]) -> OperatingPoint:
-    names = [r[0] for r in ranges]
-    for name in values:
-        if name not in names:
-            raise ParameterError(f"parameter '{name}' is not varied by the reduction; varied: {names}")
+    """The base point with *values* replaced; refused where a value is out of the ranges or a fixed one changes."""
     full = base.parameter_values()
+    names = [r[0] for r in ranges]
+    for name, v in values.items():
+        if name not in full:
+            raise ParameterError(f"unknown parameter '{name}'{nearest(name, full)}; valid: {sorted(full)}")
+        if name not in names and float(v) != full[name]:
+            raise ParameterError(f"parameter '{name}' = {float(v):g} differs from {full[name]:g}, where the reduction holds it "
+                                 f"(it varies only {names}: reduce over '{name}' too)")
+        full[name] = float(v)
     for name, lo, hi in ranges:
-        if name in values:
-            v = float(values[name])
-            if not lo - 1e-12 * abs(hi - lo) <= v <= hi + 1e-12 * abs(hi - lo):
-                raise ParameterError(f"parameter '{name}' = {v:g} is outside the reduction's range [{lo:g}, {hi:g}]")
-            full[name] = v
+        if not lo - 1e-12 * abs(hi - lo) <= full[name] <= hi + 1e-12 * abs(hi - lo):
+            raise ParameterError(f"parameter '{name}' = {full[name]:g} is outside the reduction's range [{lo:g}, {hi:g}]")
     mu, omega = full.pop("mu"), full.pop("Omega")
     return system.point(mu, omega, full)
 
@@ -485,6 +537,10 @@ def reduce_parametric(system: ParametricSystem, region: Region, ranges: Mapping[
         raise ParameterError(f"reduction: per_step must be >= 1 but found {per_step}")
     rng = tuple(rng)
     base = base or system.point(0.0, 0.0)
+    b = base.parameter_values()
+    for name, lo, hi in rng:  # the base holds every parameter; a varied one is put in its range
+        b[name] = min(max(b[name], lo), hi)
+    base = system.point(b.pop("mu"), b.pop("Omega"), b)
     wide = _widen(region, margin)
     training = _training(rng, n_train)
     run = mapper or (lambda fn, args: [fn(*a) for a in args])

@@ -22,6 +22,9 @@ from ..core.eigen import Spectrum, solve_standard, spectrum
 from ..errors import ConfigError, ParameterError, nearest
 from ..core.participation import EnergyPartition, ModeParticipation
 from ..core.subspace import ProjectedSystem, project_modes
+from ..core.parametric_reduction import ParametricReduction, pair_errors, reduce_parametric
+from ..core.region import Region, RegionSolve, solve_region
+from .fe_brake import FEBrake
 from pathlib import Path
 from ..stationary.importing import check_contacts_on_disc, load_stationary
 from ..stationary.brake import build_reference_brake
@@ -30,7 +33,7 @@ from ..stationary.model import Damping
 from ..stationary.contact import static_contact
 from ..stationary.reduction import craig_bampton
 
-__all__ = ["AnalysisModel", "OperatingResult", "build_model", "solve_point"]
+__all__ = ["AnalysisModel", "OperatingResult", "build_model", "solve_point", "solve_fe_point", "fe_reduction", "fe_region"]
 
 
 @dataclass(frozen=True)
@@ -39,21 +42,34 @@ class AnalysisModel:
 
     Attributes
     ----------
-    brake : CoupledBrake
-    projected : ProjectedSystem or None
-        The subspace fast path (built when asked for).
-    partition : EnergyPartition
+    brake : CoupledBrake or FEBrake
+        The paper's moving-load model (Eq. 24) or an imported finite-element brake.
+    projected : ProjectedSystem, ParametricReduction or None
+        The fast path (built when asked for): the subspace projection of Eq. 24, or the mode-wise
+        parametric reduction of an FE brake over its ``[reduction] parameters``.
+    partition : EnergyPartition or None
+        Disc/stationary energy shares (None for an FE brake: it has no disc modes).
     info : dict
         Sizes and times of the build steps (s).
     case : Case or None
         The configuration and its nominal points the model was built from (None: assembled by hand).
     """
 
-    brake: CoupledBrake
-    projected: ProjectedSystem | None
-    partition: EnergyPartition
+    brake: CoupledBrake | FEBrake
+    projected: ProjectedSystem | ParametricReduction | None
+    partition: EnergyPartition | None
     info: dict = field(default_factory=dict)
     case: Case | None = None
+
+    @property
+    def system(self):
+        """The full :class:`~squeal.core.parametric.ParametricSystem` (Eq. 24, or the imported QEP)."""
+        return self.brake.system
+
+    @property
+    def is_fe(self) -> bool:
+        """An imported finite-element brake (:class:`~squeal.model.fe_brake.FEBrake`)."""
+        return isinstance(self.brake, FEBrake)
 
     def point(self, mu: float, omega: float, springs=None):
         return self.brake.system.point(mu, omega, springs)
@@ -61,10 +77,16 @@ class AnalysisModel:
 
 @dataclass(frozen=True)
 class OperatingResult:
-    """The modes in the band at one operating point, with their participation."""
+    """The modes in the band at one operating point, with their participation.
+
+    For an FE brake: no participation (no disc modes), the backward error of every pair, and the
+    exact solve's :class:`~squeal.core.region.RegionSolve` (its coverage and second-pass checks).
+    """
 
     spectrum: Spectrum
     participation: tuple[ModeParticipation, ...]
+    backward_errors: np.ndarray | None = None
+    region: RegionSolve | None = None
 
     def to_dict(self) -> dict:
         s = self.spectrum
@@ -79,7 +101,8 @@ class OperatingResult:
                     "sigma_per_s": float(s.sigma[i]),
                     "noise_index": float(s.noise_index[i]),
                     "unstable": bool(s.unstable_mask()[i]),
-                    **self.participation[i].to_dict(),
+                    **(self.participation[i].to_dict() if self.participation else {}),
+                    **({"backward_error": float(self.backward_errors[i])} if self.backward_errors is not None else {}),
                 }
                 for i in range(len(s))
             ],
@@ -152,6 +175,10 @@ def build_model(cfg: dict | Case, *, projected: bool | None = None, progress=Non
     """
     case = as_case(cfg)
     cfg = case.config
+    if "fe_brake" in cfg:
+        if stationary_from is not None or disc is not None:
+            raise ConfigError(f"{cfg.get('_path', 'configuration')}: an imported FE brake has no stationary model or disc to swap")
+        return _build_fe(case, projected, progress or (lambda name: None))
     if stationary_from is not None:
         info = {k: v for k, v in stationary_from.info.items() if k not in _ASSEMBLY_INFO}
         return _assemble(case, stationary_from.brake.stationary, stationary_from.brake.contact_mask, info, projected,
@@ -230,9 +257,76 @@ def _assemble(case, stationary, mask, info, projected, say, t0, disc=None) -> An
     return AnalysisModel(brake, proj, EnergyPartition(brake), info, case)
 
 
+def fe_region(case: Case) -> Region:
+    """The region of an FE brake's eigen solves: ``[analysis] band_hz`` x ``sigma_range_per_s``."""
+    a = case.config["analysis"]
+    return Region(*case.band_hz, *a["sigma_range_per_s"])
+
+
+def fe_reduction(case: Case, *, progress=None, workers: int | None = None) -> ParametricReduction:
+    """The parametric reduction of the Case's FE brake over its ``[reduction] parameters`` (their declared
+    ranges), the other parameters at the nominal point (``case.nominal``: mu, Omega; declared nominal values)."""
+    cfg = case.config
+    brake, r = cfg["fe_brake"], cfg["reduction"]
+    ranges = {name: (brake.parameter(name).lower, brake.parameter(name).upper) for name in r["parameters"]}
+    base = brake.system.point(case.nominal.mu, case.nominal.omega)
+    workers = r["workers"] if workers is None else workers
+
+    def run(mapper=None):
+        return reduce_parametric(brake.system, fe_region(case), ranges, base=base,
+                                 eigenvalue_rtol=r["eigenvalue_tolerance"], backward_tol=r["backward_error_tolerance"],
+                                 max_snapshots=r["max_snapshots"], cluster_rtol=r["cluster_tolerance"],
+                                 n_train=r["training_points"], per_step=workers, mapper=mapper, progress=progress)
+
+    if workers <= 1:
+        return run()
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    from ..threads import worker_env
+
+    # one pool for every step (spawned workers with one BLAS thread each); snapshot solves in parallel
+    with worker_env(1), ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        return run(lambda fn, args: [f.result() for f in [pool.submit(fn, *a) for a in args]])
+
+
+def _build_fe(case: Case, projected, say) -> AnalysisModel:
+    cfg = case.config
+    brake = cfg["fe_brake"]
+    t0 = time.perf_counter()
+    info = {"fe_dofs": brake.n, "fe_terms": len(brake.terms)}
+    use = cfg["analysis"]["solver"] == "reduced" if projected is None else projected
+    red = None
+    if use:
+        say(f"parametric reduction over {', '.join(cfg['reduction']['parameters'])}")
+        red = fe_reduction(case, progress=say)
+        info.update(reduced_modes=red.modes, reduced_basis=red.size, snapshots=len(red.snapshots),
+                    reduction_converged=red.converged, seconds_reduction=red.seconds)
+    info["seconds_total"] = time.perf_counter() - t0
+    return AnalysisModel(brake, red, None, info, case)
+
+
+def solve_fe_point(model: AnalysisModel, point, *, use_reduction: bool | None = None) -> OperatingResult:
+    """All eigenvalues of an FE brake in its region at *point*: the exact sparse region solve (or the reduction)."""
+    use = model.projected is not None if use_reduction is None else use_reduction
+    if use:
+        s = model.projected.solve(point)
+        eta = pair_errors(model.system, point, s.eigenvalues, s.vectors).backward_errors
+        return OperatingResult(s, (), eta)
+    M, D, K = model.system.matrices(point)
+    r = solve_region(M, D, K, fe_region(model.case))
+    if not r.covered:
+        raise ParameterError(f"the region solve at {point} did not cover the region {r.region}")
+    return OperatingResult(Spectrum(r.eigenvalues, r.vectors, None, point, model.system.labels), (), r.backward_errors, r)
+
+
 def solve_point(model: AnalysisModel, point, band_hz=(0.0, np.inf), *, solver=solve_standard,
                 use_projection: bool | None = None) -> OperatingResult:
     """Spectrum in *band_hz* at *point* with the participation of every mode."""
+    if model.is_fe:
+        r = solve_fe_point(model, point, use_reduction=use_projection)
+        keep = np.flatnonzero((r.spectrum.frequency_hz >= band_hz[0]) & (r.spectrum.frequency_hz <= band_hz[1]))
+        return OperatingResult(r.spectrum.select(keep), (), r.backward_errors[keep], r.region)
     use = model.projected is not None if use_projection is None else use_projection
     if use:
         s = model.projected.solve(point, solver)

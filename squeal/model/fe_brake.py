@@ -215,7 +215,7 @@ class FEBrake:
 # ---------------------------------------------------------------------------------------------- the TOML
 
 
-def load_fe_brake(path, *, other_sections=()) -> FEBrake:
+def load_fe_brake(path, *, other_sections=("analysis", "reduction", "propensity")) -> FEBrake:
     """Read the TOML file *path* and import the brake its ``[fe_brake]`` table describes.
 
     Parameters

@@ -143,10 +143,10 @@ class Sweep:
         write_json(path, self.to_dict())
 
 
-def _solve_points(system: ParametricSystem, points, band, solver):
+def _solve_points(system, points, band, solver):
     out = []
     for p in points:
-        s = spectrum(system.at(p), solver, point=p)
+        s = spectrum(system.at(p), solver, point=p) if isinstance(system, ParametricSystem) else system.solve(p)
         if band is not None:
             s = s.band(*band)
         out.append(s)
@@ -219,9 +219,12 @@ def sweep(
 
     Parameters
     ----------
-    system : ParametricSystem
+    system : ParametricSystem or a reduced model
         Full or projected (:attr:`ProjectedSystem.system`: tracking then runs on the small
-        modal coordinates, which is fast and exact for the projected problem).
+        modal coordinates, which is fast and exact for the projected problem), solved by
+        *solver*; or any model with ``point(mu, omega, values)`` and ``solve(point) -> Spectrum``
+        (e.g. a :class:`~squeal.core.parametric_reduction.ParametricReduction`: lifted vectors;
+        *solver* unused).
     parameter : str
         ``"mu"``, ``"omega"`` or a stiffness name of *system*.
     values : sequence of float

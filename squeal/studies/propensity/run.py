@@ -50,6 +50,7 @@ from ...errors import OutputError, ParameterError, SquealError, nearest
 from ..sweep import die_with_parent, one_blas_thread_env
 from .spec import FIXED_INPUTS, Design, PropensitySpec, check_support, design
 from ...core.eigen import spectrum
+from ...core.parametric import ParametricSystem
 from ...model.case import Case, as_case
 from ...core.eigen import noise_index
 import multiprocessing
@@ -87,10 +88,14 @@ class SystemEvaluator:
     def __post_init__(self):
         if not self.fingerprint:
             h = hashlib.sha256()
-            for name in ("M", "C", "K"):
-                for c, A in getattr(self.system, name):
+            if hasattr(self.system, "fingerprint_arrays"):  # a reduced model: its bases and anchors
+                for A in self.system.fingerprint_arrays():
                     h.update(np.ascontiguousarray(A).tobytes())
-                    h.update(c.text.encode())
+            else:
+                for name in ("M", "C", "K"):
+                    for c, A in getattr(self.system, name):
+                        h.update(np.ascontiguousarray(A).tobytes())
+                        h.update(c.text.encode())
             h.update(repr(sorted(self.system.nominal_values.items())).encode())
             h.update(repr((float(self.mu), float(self.omega))).encode())
             object.__setattr__(self, "fingerprint", h.hexdigest()[:16])
@@ -102,16 +107,22 @@ class SystemEvaluator:
     def check(self, names: Iterable[str]) -> None:
         """Refuse input names the model does not have (nearest name given)."""
         valid = self.input_names
+        varied = getattr(self.system, "varied", None)  # a reduced model answers only over its ranges
         for n in names:
             if n not in valid:
                 hint = " (not a parameter of this model)" if n in FIXED_INPUTS else nearest(n, valid)
                 raise ParameterError(f"unknown propensity input '{n}'{hint}; valid: {list(valid)}")
+            if varied is not None and {"omega": "Omega"}.get(n, n) not in varied:
+                raise ParameterError(f"propensity input '{n}' is held fixed by the reduced model, which varies only "
+                                     f"{list(varied)}: add it to [reduction] parameters")
 
     def __call__(self, values: dict) -> np.ndarray:
         values = dict(values)
         mu = values.pop("mu", self.mu)
         omega = values.pop("omega", self.omega)
         point = self.system.point(mu, omega, values)
+        if not isinstance(self.system, ParametricSystem):  # a reduced model
+            return self.system.solve(point, vectors=False).eigenvalues
         return spectrum(self.system.at(point), point=point, vectors=False).eigenvalues
 
 
