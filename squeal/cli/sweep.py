@@ -54,6 +54,8 @@ def run(args) -> int:
     case = load_case(args)
     cfg = case.config
     values = parse_values(args.values)
+    if "fe_brake" in cfg:
+        return _run_fe(args, case, values)
     springs = declared_springs(cfg)  # the reference brake's and an imported model's are known before the build
     if springs is not None and args.param not in ("mu", "omega") + springs:
         valid = ("mu", "omega") + springs
@@ -82,6 +84,11 @@ def run(args) -> int:
         sw.write_csv(out / f"{stem}.csv")
         sw.write_json(out / f"{stem}.json")
         plot_sweep(sw, out / f"{stem}.png", unit=unit, band_hz=case.band_hz)
+    _report(sw, args, values, out, stem)
+    return 0
+
+
+def _report(sw, args, values, out, stem) -> None:
     unstable = np.nanmax(sw.sigma, axis=1) > 0
     print(f"{sw.eigenvalues.shape[0]} tracked modes, {int(unstable.sum())} unstable somewhere in the sweep")
     for t in np.flatnonzero(unstable):
@@ -90,4 +97,56 @@ def run(args) -> int:
         print(f"  track {t}: unstable from {args.param} = {values[first]:.4g}; max sigma {sw.sigma[t, k]:.4g} 1/s "
               f"at {sw.frequency_hz[t, k]:.1f} Hz ({args.param} = {values[k]:.4g})")
     print(f"wrote {out / (stem + '.csv')}, {out / (stem + '.json')}, {out / (stem + '.png')}")
+
+
+def _run_fe(args, case, values) -> int:
+    """``squeal sweep`` on an imported FE brake: the parametric reduction over the swept values' range (or
+    with --full the exact region solve at every point), tracked."""
+    from pathlib import Path
+
+    from ..errors import ParameterError, nearest
+    from ..io import OutputSet, check_output
+    from ..model.build import RegionSolver, fe_reduction, fe_region
+    from ..plots import plot_sweep
+    from ..progress import Progress
+    from ..studies.sweep import sweep
+
+    brake = case.config["fe_brake"]
+    valid = ("mu", "omega") + tuple(n for n in brake.parameter_names if n not in ("mu", "Omega"))
+    if args.param not in valid:
+        raise ParameterError(f"--param '{args.param}' is not mu, omega or a declared parameter of {brake.name}"
+                             f"{nearest(args.param, valid)}; valid: {', '.join(valid)}")
+    name = {"omega": "Omega"}.get(args.param, args.param)
+    if name in brake.parameter_names:
+        for v in values:
+            try:
+                brake.parameter(name).check(v)
+            except ValueError as exc:
+                raise ParameterError(f"--values '{args.values}': {exc}") from None
+    out = Path(args.out)
+    stem = f"sweep_{args.param}"
+    for ext in ("csv", "json", "png"):
+        check_output(out / f"{stem}.{ext}", "--out")
+    say = progress_lines(args.quiet)
+    mu = case.nominal.mu if args.mu is None else args.mu
+    omega = case.nominal.omega if args.omega is None else args.omega
+    if args.full:
+        model = RegionSolver(brake.system, fe_region(case))
+    else:
+        lo, hi = float(values.min()), float(values.max())
+        if lo == hi:
+            raise ParameterError(f"--values '{args.values}': a sweep of the reduced model needs two different values "
+                                 "(or --full)")
+        model = fe_reduction(case, ranges={name: (lo, hi)}, mu=mu, omega=omega, progress=say)
+        say(f"reduction: {model.modes} modes, {len(model.snapshots)} snapshots, converged {model.converged}")
+    say(f"sweep of {args.param} over {values.size} points")
+    bar = Progress(values.size, "sweep")
+    sw = sweep(model, args.param, values, mu=mu, omega=omega, band_hz=case.band_hz, workers=1, progress=bar)
+    bar.close()
+    unit = {"mu": "", "omega": "rad/s"}.get(args.param, brake.parameter(name).unit if name in brake.parameter_names else "")
+    with OutputSet():
+        sw.write_csv(out / f"{stem}.csv")
+        sw.write_json(out / f"{stem}.json")
+        plot_sweep(sw, out / f"{stem}.png", unit=unit, band_hz=case.band_hz)
+    _report(sw, args, values, out, stem)
     return 0

@@ -33,7 +33,8 @@ from ..stationary.model import Damping
 from ..stationary.contact import static_contact
 from ..stationary.reduction import craig_bampton
 
-__all__ = ["AnalysisModel", "OperatingResult", "build_model", "solve_point", "solve_fe_point", "fe_reduction", "fe_region"]
+__all__ = ["AnalysisModel", "OperatingResult", "RegionSolver", "build_model", "solve_point", "solve_fe_point", "fe_reduction",
+           "fe_region"]
 
 
 @dataclass(frozen=True)
@@ -263,13 +264,22 @@ def fe_region(case: Case) -> Region:
     return Region(*case.band_hz, *a["sigma_range_per_s"])
 
 
-def fe_reduction(case: Case, *, progress=None, workers: int | None = None) -> ParametricReduction:
-    """The parametric reduction of the Case's FE brake over its ``[reduction] parameters`` (their declared
-    ranges), the other parameters at the nominal point (``case.nominal``: mu, Omega; declared nominal values)."""
+def fe_reduction(case: Case, *, ranges=None, mu: float | None = None, omega: float | None = None, progress=None,
+                 workers: int | None = None) -> ParametricReduction:
+    """The parametric reduction of the Case's FE brake.
+
+    Over *ranges* ({name: (lower, upper)}; default: the ``[reduction] parameters`` over their
+    declared ranges), every other parameter at the nominal point (``case.nominal``, or *mu*,
+    *omega*; the declared nominal values), with the ``[reduction]`` tolerances.
+    """
     cfg = case.config
     brake, r = cfg["fe_brake"], cfg["reduction"]
-    ranges = {name: (brake.parameter(name).lower, brake.parameter(name).upper) for name in r["parameters"]}
-    base = brake.system.point(case.nominal.mu, case.nominal.omega)
+    if ranges is None:
+        ranges = {name: (brake.parameter(name).lower, brake.parameter(name).upper) for name in r["parameters"]}
+    for name, (lo, hi) in ranges.items():
+        if name in brake.parameter_names:
+            brake.parameter(name).check(lo), brake.parameter(name).check(hi)
+    base = brake.system.point(case.nominal.mu if mu is None else mu, case.nominal.omega if omega is None else omega)
     workers = r["workers"] if workers is None else workers
 
     def run(mapper=None):
@@ -304,6 +314,29 @@ def _build_fe(case: Case, projected, say) -> AnalysisModel:
                     reduction_converged=red.converged, seconds_reduction=red.seconds)
     info["seconds_total"] = time.perf_counter() - t0
     return AnalysisModel(brake, red, None, info, case)
+
+
+@dataclass(frozen=True)
+class RegionSolver:
+    """The exact sparse region solve of a parametric system as a model with ``point()`` and ``solve()``
+    (as a :class:`~squeal.core.parametric_reduction.ParametricReduction` has): e.g. for a sweep of the full FE brake."""
+
+    system: object
+    region: Region
+
+    @property
+    def parameter_names(self):
+        return self.system.parameter_names
+
+    def point(self, mu: float, omega: float, values=None):
+        return self.system.point(mu, omega, values)
+
+    def solve(self, point, solver=None, left: bool = False, vectors: bool = True) -> Spectrum:
+        M, D, K = self.system.matrices(point)
+        r = solve_region(M, D, K, self.region)
+        if not r.covered:
+            raise ParameterError(f"the region solve at {point} did not cover the region {r.region}")
+        return Spectrum(r.eigenvalues, r.vectors if vectors else None, None, point, self.system.labels)
 
 
 def solve_fe_point(model: AnalysisModel, point, *, use_reduction: bool | None = None) -> OperatingResult:
