@@ -1,5 +1,8 @@
 """``squeal verify``: time integration (Eq. 24 and the disc-frame equations) of the predicted unstable modes.
 
+On an imported FE brake: integration of its sparse quadratic eigenproblem's equations of motion
+(:func:`transient.verify.verify_system`) from each of the top unstable modes of the exact region solve.
+
 :func:`add_parser` declares the arguments; :func:`run` does the work and the report.
 """
 
@@ -23,9 +26,9 @@ def run(args) -> int:
     from pathlib import Path
 
     from transient import plot_verification, verify
-    from transient.verify import check_arguments
+    from transient.verify import check_arguments, verify_system
 
-    from ..model.build import build_model
+    from ..model.build import build_model, solve_fe_point
     from ..io import OutputSet, check_output, write_json
 
     case = load_case(args)
@@ -40,9 +43,16 @@ def run(args) -> int:
     with OutputSet() as outputs:  # every point's figure and JSON, committed together at the end
         for p in case.operating_points:
             point = model.point(p.mu, p.omega)
-            say(f"time integration of the top {args.top} unstable modes at mu = {p.mu:g}, Omega = {p.omega:g} rad/s")
-            res = verify(model.brake, point, top=args.top, noise_index_threshold=args.threshold,
-                         band_hz=case.band_hz, stable="least_damped", disc_frame_cycles=args.disc_cycles)
+            if model.is_fe:  # the sparse QEP itself, from the modes of the exact region solve
+                say(f"region solve at mu = {p.mu:g}, Omega = {p.omega:g} rad/s")
+                exact = solve_fe_point(model, point).spectrum
+                say(f"time integration of the top {args.top} unstable modes (sparse Pade stepping of the {model.system.n}-DOF QEP)")
+                res = verify_system(model.system.at(point), exact.eigenvalues, exact.vectors, point=point, top=args.top,
+                                    noise_index_threshold=args.threshold, stable="least_damped")
+            else:
+                say(f"time integration of the top {args.top} unstable modes at mu = {p.mu:g}, Omega = {p.omega:g} rad/s")
+                res = verify(model.brake, point, top=args.top, noise_index_threshold=args.threshold,
+                             band_hz=case.band_hz, stable="least_damped", disc_frame_cycles=args.disc_cycles)
             print(res.table())
             for note in res.notes:
                 print(f"  note: {note}")
