@@ -38,12 +38,17 @@ def run(args) -> int:
 
     case = load_case(args)
     cfg = case.config
-    spec = spec_from_config(cfg)  # everything is checked before the (long) model build
+    fe = "fe_brake" in cfg
+    spec = _fe_spec(cfg) if fe else spec_from_config(cfg)  # everything is checked before the (long) model build
     seed = cfg["propensity"]["seed"] if args.seed is None else args.seed
     if seed < 0:
         raise SquealError(f"--seed must be >= 0 but found {seed}")
     des = design(spec, args.samples, seed)
-    model_cfg = {k: v for k, v in cfg.items() if not k.startswith("_") and k != "propensity"}
+    model_cfg = {k: v for k, v in cfg.items() if not k.startswith("_") and k not in ("propensity", "fe_brake")}
+    if fe:  # the imported brake by its files and declarations
+        b = cfg["fe_brake"]
+        model_cfg["fe_brake"] = [str(b.source), [(t.matrix, str(t.file), t.coefficient.text, t.nnz) for t in b.terms],
+                                 [(q.name, q.value, q.lower, q.upper) for q in b.parameters]]
     fingerprint = hashlib.sha256(json.dumps(model_cfg, sort_keys=True, default=str).encode()).hexdigest()[:16]
     out = Path(args.out)
     check_output(out, "--out")
@@ -62,9 +67,12 @@ def run(args) -> int:
         executor = SerialExecutor() if args.workers == 1 else LocalExecutor(args.workers)
     say = progress_lines(args.quiet)
     try:
-        model = build_model(case, projected=True, progress=say)
-        say("damping terms")
-        evaluator = brake_evaluator(model, case)
+        if fe:
+            evaluator = _fe_evaluator(case, spec, say)
+        else:
+            model = build_model(case, projected=True, progress=say)
+            say("damping terms")
+            evaluator = brake_evaluator(model, case)
         say(f"{des.n_rows} samples of {len(spec.inputs)} inputs ({des.kind}) on {executor.name}")
         bar = Progress(des.n_rows, "propensity")
         res = run_propensity(evaluator, spec, args.samples, seed=seed, executor=executor, out=out, resume=args.resume,
@@ -88,3 +96,44 @@ def run(args) -> int:
                           f"{f['error']}); no probabilities reported; {out} holds the finished samples: fix the "
                           f"cause and continue with --resume")
     return 0
+
+
+def _fe_spec(cfg):
+    """The propensity spec of an FE brake: inputs among its declared parameters (ranges finite, the
+    distributions inside them), bands ``[propensity] bands_hz`` (default: the analysis band)."""
+    from ..errors import ConfigError
+    from ..studies.propensity import spec_from_config
+
+    brake, where = cfg["fe_brake"], cfg.get("_path", "configuration")
+    if not cfg["propensity"]["inputs"]:
+        raise ConfigError(f"{where}: [propensity.inputs] is required for an FE brake (e.g. [propensity.inputs.friction_scale] "
+                          f"distribution = 'uniform', low = 0.9, high = 1.1); declared parameters: {list(brake.parameter_names)}")
+    if not cfg["propensity"]["bands_hz"]:
+        cfg["propensity"]["bands_hz"] = [list(cfg["analysis"]["band_hz"])]
+    valid = ("mu", "omega") + tuple(n for n in brake.parameter_names if n not in ("mu", "Omega"))
+    spec = spec_from_config(cfg, valid_names=valid)
+    for d in spec.inputs:
+        name = {"omega": "Omega"}.get(d.name, d.name)
+        if name not in brake.parameter_names:
+            raise ConfigError(f"{where}: [propensity.inputs.{d.name}] is not a declared parameter of the FE brake "
+                              f"(declare [fe_brake.parameters.{name}] with its range)")
+        q = brake.parameter(name)
+        if not (q.lower <= d.low and d.high <= q.upper):
+            raise ConfigError(f"{where}: [propensity.inputs.{d.name}] reaches [{d.low:g}, {d.high:g}], outside the declared "
+                              f"range [{q.lower:g}, {q.upper:g}] of '{name}': give low and high within it")
+    return spec
+
+
+def _fe_evaluator(case, spec, say):
+    """A SystemEvaluator of the FE brake's parametric reduction over the sampled inputs' supports."""
+    from ..model.build import fe_reduction
+    from ..studies.propensity import SystemEvaluator
+
+    ranges = {{"omega": "Omega"}.get(d.name, d.name): (d.low, d.high) for d in spec.inputs}
+    say(f"parametric reduction over {', '.join(ranges)}")
+    red = fe_reduction(case, ranges=ranges, progress=say)
+    if not red.converged:
+        say(f"warning: the reduction did not reach its tolerances in {len(red.snapshots)} snapshots "
+            f"(eigenvalue error estimate {red.steps[-1].max_eigenvalue_error:.2e}, backward error "
+            f"{red.steps[-1].max_backward_error:.2e})")
+    return SystemEvaluator(red, red.base.mu, red.base.omega)

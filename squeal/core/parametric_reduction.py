@@ -547,20 +547,21 @@ def reduce_parametric(system: ParametricSystem, region: Region, ranges: Mapping[
     modes: list[dict] = []  # each: {"vectors": [x per snapshot], "eigs": {snapshot index: lam}}
     snapshots: list[dict] = []
     steps = []
+    red = None
     batch = _initial(rng)
     lam_max = 0.0
     while True:
         t = time.perf_counter()
         points = [_point(system, base, rng, v) for v in batch]
         solved = run(snapshot, [(*system.matrices(p), wide) for p in points])
-        for values, (lam, X) in zip(batch, solved):
+        for values, p, (lam, X) in zip(batch, points, solved):
             say(f"snapshot {len(snapshots) + 1} at " + ", ".join(f"{k} = {v:.6g}" for k, v in values.items())
                 + f": {lam.size} eigenvalues")
-            _assign(modes, lam, X, len(snapshots), min_mac)
+            _assign(modes, lam, X, len(snapshots), min_mac, _predicted(red, p) if red is not None else {})
             snapshots.append(dict(values))
             inside = lam[region.contains(lam)]
             lam_max = max(lam_max, float(np.abs(inside).max(initial=0.0)))
-        red = _assemble(system, region, rng, base, modes, snapshots, cluster_rtol, basis_rtol)
+            red = _assemble(system, region, rng, base, modes, snapshots, cluster_rtol, basis_rtol)
         t_snap = time.perf_counter() - t
         t = time.perf_counter()
         scores, e_max, b_max = [], 0.0, 0.0
@@ -598,12 +599,23 @@ def _spread(candidates: list[dict], rng, count: int, n_train: int) -> list[dict]
     return out
 
 
-def _assign(modes, lam, X, s_index, min_mac):
-    """Append each snapshot pair to its mode, matched by shape (one-to-one, largest total MAC with the
-    mode's latest vector, at least *min_mac*); the rest start new modes."""
+def _predicted(red: ParametricReduction, point: OperatingPoint) -> dict:
+    """{mode number: lifted eigenvector} of the current reduction at *point* (the shapes new snapshots are matched to)."""
+    _, Xr, _ = red.solve_modes(point)
+    out = {}
+    for i, (b, c) in enumerate(red._pack["owner"]):
+        blk = red.blocks[b]
+        out[blk.modes[c]] = blk.basis @ Xr[i, : blk.size]
+    return out
+
+
+def _assign(modes, lam, X, s_index, min_mac, predicted):
+    """Append each snapshot pair to its mode, matched by shape: one-to-one, the largest total MAC with the
+    mode's eigenvector predicted by the current reduction at this point (else its latest snapshot vector), at
+    least *min_mac*; the rest start new modes."""
     rows = cols = ()
     if modes:
-        last = np.column_stack([m["vectors"][-1] for m in modes])
+        last = np.column_stack([predicted.get(k, m["vectors"][-1]) for k, m in enumerate(modes)])
         G = np.abs(X.conj().T @ last) ** 2 / np.outer(np.sum(np.abs(X) ** 2, axis=0), np.sum(np.abs(last) ** 2, axis=0))
         rows, cols = scipy.optimize.linear_sum_assignment(-G)
     taken = set()
