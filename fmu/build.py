@@ -18,6 +18,12 @@ rewrites the ``modelDescription.xml`` that pythonfmu 0.7.0 wrote:
   [lower, upper] with the top lowered to k_max from the conditioning of the frozen model
   (:func:`conditioning_limits`) where that is smaller.
 
+A :class:`~squeal.core.parametric_reduction.ParametricReduction` is frozen instead by
+:func:`fmu.freeze.freeze_reduction` into ``resources/reduction.npz``; its inputs are the
+reduction's varied parameters within their ranges (:func:`interface_reduction`), and the slave
+(:class:`fmu.slave_core.ReducedBrakeModel`) evaluates with a copy of :mod:`squeal.mode_solve`,
+the library's own kernel, shipped as ``<module>_mode_solve.py``.
+
 It also patches pythonfmu's Linux binary (:func:`patch_exit_crash`): its exit-time destructor
 releases the interpreter state a second time, which aborted every C or ctypes host at exit.
 
@@ -48,15 +54,17 @@ from squeal.model.config import SCHEMA as _SCHEMA
 from squeal.errors import ParameterError, SquealError
 from squeal.core.coupling import DISC_DAMPING, STATIONARY_DAMPING
 from squeal.core.parametric import MU, OMEGA, ParametricSystem, finite_range
+from squeal.core.parametric_reduction import ParametricReduction
 from squeal import expression as _expression
+from squeal import mode_solve as _mode_solve
 
 from . import slave_core as _core
-from .freeze import freeze
+from .freeze import freeze, freeze_reduction
 import struct
 from squeal.io import atomic_write
 
 __all__ = ["UNITS", "build_fmu", "conditioning_limits", "fix_model_description", "fix_model_description3", "interface",
-           "interface3", "patch_exit_crash"]
+           "interface3", "interface_reduction", "patch_exit_crash"]
 
 #: The ranges of the inputs mu and Omega (rad/s): those of ``[analysis] friction_coefficient`` and
 #: ``disc_speeds`` in squeal.model.config, so an FMU accepts every operating point a configuration may name.
@@ -69,6 +77,8 @@ SLAVE3_SOURCE = Path(__file__).with_name("slave3.py")
 CORE_SOURCE = Path(__file__).with_name("slave_core.py")
 #: The coefficient parser the slave uses (standard library only), shipped as ``<module>_expression.py``.
 EXPRESSION_SOURCE = Path(_expression.__file__)
+#: The evaluation kernel of a reduction (numpy and scipy only), shipped as ``<module>_mode_solve.py``.
+MODE_SOLVE_SOURCE = Path(_mode_solve.__file__)
 #: Parameters that become fixed FMU parameters (set at initialisation); every other named parameter is an input.
 FIXED_PARAMETERS = (DISC_DAMPING, STATIONARY_DAMPING)
 #: FMU variable name of the model's speed parameter (the model calls it Omega; the FMU's input has been omega).
@@ -171,7 +181,6 @@ def interface(system: ParametricSystem, *, n_outputs: int, band_hz, mu: float, o
     of :data:`FIXED_PARAMETERS`, which are fixed parameters.
     """
     limits = dict(limits or {})
-    swap = "modes are ranked anew at every step, so they swap places (and this jumps) when their noise indices cross"
     (mu_lo, mu_hi), (om_lo, om_hi) = MU_RANGE, OMEGA_RANGE
     v = [
         _var("mu", ("input", "mu"), "input", "continuous",
@@ -205,12 +214,19 @@ def interface(system: ParametricSystem, *, n_outputs: int, band_hz, mu: float, o
         v.append(_var(name, ("input", name), "input", "continuous", desc, start=p.value, unit=unit,
                       check=(lo, hi), minimum=lo, maximum=hi, max_reason=reason))
     v += fixed
+    return v + _band_and_outputs(n_outputs, band_hz)
+
+
+def _band_and_outputs(n_outputs: int, band_hz, band_note: str = "") -> list[dict]:
+    """The parameters band_low, band_high and every output, in value-reference order."""
+    swap = "modes are ranked anew at every step, so they swap places (and this jumps) when their noise indices cross"
+    v = []
     lo, hi = band_hz
     v.append(_var("band_low", ("parameter", "band_low"), "parameter", "fixed",
-                  "lower limit of the frequency band of the outputs (Hz); fixed at initialisation",
+                  f"lower limit of the frequency band of the outputs (Hz){band_note}; fixed at initialisation",
                   start=lo, unit="Hz", check=(0.0, None), initial="exact", minimum=0.0))
     v.append(_var("band_high", ("parameter", "band_high"), "parameter", "fixed",
-                  "upper limit of the frequency band of the outputs (Hz, >= band_low); fixed at initialisation",
+                  f"upper limit of the frequency band of the outputs (Hz, >= band_low){band_note}; fixed at initialisation",
                   start=hi, unit="Hz", check=(0.0, None), initial="exact", minimum=0.0))
     out = lambda *a, **k: _var(*a, initial="calculated", **k)
     v += [
@@ -249,6 +265,30 @@ def interface(system: ParametricSystem, *, n_outputs: int, band_hz, mu: float, o
                   "diagnostic: number of eigen solves this instance has made (one per change of the inputs)",
                   initial="calculated", type_="Integer"))
     return v
+
+
+def interface_reduction(reduction: ParametricReduction, *, n_outputs: int, band_hz, start: Mapping[str, float]) -> list[dict]:
+    """The variables of the FMU of a reduction, in value-reference order: one input per varied
+    parameter (its range is the reduction's: outside, the FMU refuses the value), the band, the outputs.
+
+    *start*: {parameter name: start value} of every varied parameter.
+    """
+    units = {MU.name: MU, OMEGA.name: OMEGA, **{p.name: p for p in reduction.system.parameters}}
+    v = []
+    for name, lo, hi in reduction.ranges:
+        key = _VARIABLE_OF.get(name, name)
+        if key in _RESERVED - set(_VARIABLE_OF.values()) or not _IDENT.match(key):
+            raise ParameterError(f"parameter name '{name}' collides with an FMU variable name or is not an identifier")
+        p = units[name]
+        unit = _unit(p.unit)
+        desc = (f"{p.description or name} ({unit}, in [{lo:g}, {hi:g}]: the range of the reduced model; "
+                "a value outside is refused)")
+        v.append(_var(key, ("input", key), "input", "continuous", desc, start=start[name], unit=unit,
+                      display="rpm" if unit == "rad/s" else None, check=(lo, hi), minimum=lo, maximum=hi))
+    r = reduction.region
+    note = (f"; the outputs are the modes of the reduced model's region ({r.f_lo_hz:g} to {r.f_hi_hz:g} Hz, "
+            f"{r.sigma_lo:g} <= sigma <= {r.sigma_hi:g} 1/s) in this band")
+    return v + _band_and_outputs(n_outputs, band_hz, note)
 
 
 def interface3(variables2: list[dict]) -> list[dict]:
@@ -386,24 +426,53 @@ def _model_identifier(name: str) -> str:
     return name
 
 
-def build_fmu(system: ParametricSystem, path, *, n_outputs: int = 20, band_hz=(0.0, 1.0e6), mu: float = 0.5, omega: float = 10.0, model_name: str = "SquealBrake",
-              description: str | None = None, fmi_version: int = 2) -> Path:
+def _reduction_start(reduction: ParametricReduction, mu, omega, start) -> dict:
+    """{varied parameter: start value}: *mu*, *omega* and *start* where given, else the base value if in range, else the middle."""
+    given = dict(start or {})
+    for name, value in ((MU.name, mu), (OMEGA.name, omega)):
+        if value is not None:
+            given[name] = value
+    varied = {name: (lo, hi) for name, lo, hi in reduction.ranges}
+    base = reduction.base.parameter_values()
+    out = {}
+    for name in given:
+        if name not in varied:
+            raise ParameterError(f"'{name}' is not an input of the reduction's FMU: it is fixed at {base.get(name)!r}; "
+                                 f"the inputs are {list(varied)}")
+    for name, (lo, hi) in varied.items():
+        x = _finite(f"start value of {name}", given[name]) if name in given else base[name]
+        if name in given and not lo <= x <= hi:
+            raise ParameterError(f"the start value of {name} must lie in the reduction's range [{lo}, {hi}] but found {x}")
+        out[name] = float(x) if lo <= x <= hi else 0.5 * (lo + hi)
+    return out
+
+
+def build_fmu(system: ParametricSystem | ParametricReduction, path, *, n_outputs: int = 20, band_hz=None,
+              mu: float | None = None, omega: float | None = None, model_name: str = "SquealBrake",
+              description: str | None = None, fmi_version: int = 2, start: Mapping[str, float] | None = None) -> Path:
     """Freeze *system* and build a co-simulation FMU at *path*; returns the path.
 
     Parameters
     ----------
-    system : ParametricSystem
+    system : ParametricSystem or ParametricReduction
         The frozen model, e.g. ``model.projected.system`` (any size; the terms are stored as they
         are). Each named parameter becomes an input with the parameter's unit, range and start
         value; ``disc_damping_ratio`` and ``stationary_damping_ratio`` become fixed parameters.
+        A :class:`~squeal.core.parametric_reduction.ParametricReduction` (:func:`fmu.freeze.freeze_reduction`)
+        has its varied parameters as the inputs, each within the reduction's range (a value
+        outside is refused); the other parameters keep the reduction's base values, and the
+        outputs are those of the eigenvalues in the reduction's region (and the band).
     path : str or Path
         The ``.fmu`` file to write (its folder is created).
     n_outputs : int
         N, the number of ranked modes among the outputs (``mode[1..N].*``; arrays of N in FMI 3.0).
-    band_hz : (float, float)
-        Start values of the parameters ``band_low``, ``band_high`` (Hz).
-    mu, omega : float
-        Start values of the inputs mu and omega (rad/s). The other start values are the parameters' nominal values.
+    band_hz : (float, float), optional
+        Start values of the parameters ``band_low``, ``band_high`` (Hz); default (0, 1e6), for a
+        reduction the frequency band of its region.
+    mu, omega : float, optional
+        Start values of the inputs mu and omega (rad/s); default 0.5 and 10.0. The other start
+        values are the parameters' nominal values. For a reduction only a varied parameter may
+        be given; the default is its base value if in the range, else the middle of the range.
     model_name : str
         modelName and modelIdentifier (an identifier: it names the binary).
     description : str, optional
@@ -411,23 +480,34 @@ def build_fmu(system: ParametricSystem, path, *, n_outputs: int = 20, band_hz=(0
     fmi_version : 2 or 3
         FMI 2.0 (pythonfmu, scalar outputs ``mode[i].sigma``, ...) or FMI 3.0 (pythonfmu3, array
         outputs ``sigma[N]``, ``frequency[N]``, ``noise_index[N]``).
+    start : mapping, optional
+        A reduction only: start values of its other varied parameters ({name: value}).
     """
     if fmi_version not in (2, 3):
         raise ParameterError(f"fmi_version must be 2 or 3 but found {fmi_version!r}")
-    if not isinstance(system, ParametricSystem):
-        raise ParameterError(f"build_fmu: expected a ParametricSystem, not {type(system).__name__}")
+    reduced = isinstance(system, ParametricReduction)
+    if not reduced and not isinstance(system, ParametricSystem):
+        raise ParameterError(f"build_fmu: expected a ParametricSystem or a ParametricReduction, not {type(system).__name__}")
     if isinstance(n_outputs, bool) or not isinstance(n_outputs, (int, np.integer)) or not 1 <= n_outputs <= 10000:
         raise ParameterError(f"n_outputs must be an integer in [1, 10000] but found {n_outputs!r}")
     n_outputs = int(n_outputs)
+    if band_hz is None:
+        band_hz = (system.region.f_lo_hz, system.region.f_hi_hz) if reduced else (0.0, 1.0e6)
     lo, hi = (_finite("band_hz[0]", band_hz[0]), _finite("band_hz[1]", band_hz[1]))
     if not 0.0 <= lo <= hi:
         raise ParameterError(f"band_hz must satisfy 0 <= low <= high but found {tuple(band_hz)}")
-    mu = _finite("mu", mu)
-    if not MU_RANGE[0] <= mu <= MU_RANGE[1]:
-        raise ParameterError(f"mu must lie in [{MU_RANGE[0]}, {MU_RANGE[1]}] but found {mu}")
-    omega = _finite("omega", omega)
-    if not OMEGA_RANGE[0] <= omega <= OMEGA_RANGE[1]:
-        raise ParameterError(f"omega must lie in [{OMEGA_RANGE[0]}, {OMEGA_RANGE[1]}] rad/s but found {omega}")
+    if reduced:
+        starts = _reduction_start(system, mu, omega, start)
+    else:
+        if start is not None:
+            raise ParameterError("build_fmu: start values by name are for a ParametricReduction; a ParametricSystem's "
+                                 "named inputs start at their nominal values")
+        mu = _finite("mu", 0.5 if mu is None else mu)
+        if not MU_RANGE[0] <= mu <= MU_RANGE[1]:
+            raise ParameterError(f"mu must lie in [{MU_RANGE[0]}, {MU_RANGE[1]}] but found {mu}")
+        omega = _finite("omega", 10.0 if omega is None else omega)
+        if not OMEGA_RANGE[0] <= omega <= OMEGA_RANGE[1]:
+            raise ParameterError(f"omega must lie in [{OMEGA_RANGE[0]}, {OMEGA_RANGE[1]}] rad/s but found {omega}")
     name = _model_identifier(model_name)
     path = Path(path)
     if path.suffix != ".fmu":
@@ -440,9 +520,21 @@ def build_fmu(system: ParametricSystem, path, *, n_outputs: int = 20, band_hz=(0
     except ImportError:
         need = "pythonfmu3==0.3.4" if fmi_version == 3 else "pythonfmu==0.7.0"
         raise SquealError(f"building an FMI {fmi_version}.0 FMU needs {need} (pip install {need})") from None
-    arrays = freeze(system)
-    limits = conditioning_limits(arrays, system, mu, omega, (lo, hi))
-    variables = interface(system, n_outputs=n_outputs, band_hz=(lo, hi), mu=mu, omega=omega, limits=limits)
+    if reduced:
+        arrays = freeze_reduction(system)
+        variables = interface_reduction(system, n_outputs=n_outputs, band_hz=(lo, hi), start=starts)
+        parameters = {r[0]: _VARIABLE_OF.get(r[0], r[0]) for r in system.ranges}
+        what = (f"a mode-wise reduced squeal brake model ({system.n} DOFs, {system.modes} modes, "
+                f"{system.size} basis columns; inputs {', '.join(parameters.values())}; "
+                + ("error estimates within the build's tolerances" if system.converged
+                   else "NOT converged: error estimates above the build's tolerances")
+                + ("" if system.margin_ok else "; modes may enter the region between snapshots unseen") + ")")
+    else:
+        arrays = freeze(system)
+        limits = conditioning_limits(arrays, system, mu, omega, (lo, hi))
+        variables = interface(system, n_outputs=n_outputs, band_hz=(lo, hi), mu=mu, omega=omega, limits=limits)
+        parameters = {**_VARIABLE_OF, **{p.name: p.name for p in system.parameters}}
+        what = f"a frozen squeal brake model ({system.n} DOFs)"
     if fmi_version == 3:
         variables = interface3(variables)
     npz = io.BytesIO()
@@ -454,21 +546,29 @@ def build_fmu(system: ParametricSystem, path, *, n_outputs: int = 20, band_hz=(0
     spec = {
         "fmi_version": fmi_version,
         "model_name": name,
-        "description": description or (f"Complex eigenvalues of a frozen squeal brake model ({system.n} DOFs): "
+        "description": description or (f"Complex eigenvalues of {what}: "
                                        f"growth rate, frequency and noise index of {n_outputs} ranked modes"),
         "n": system.n,
         "n_outputs": n_outputs,
-        "parameters": {**_VARIABLE_OF, **{p.name: p.name for p in system.parameters}},
+        "parameters": parameters,
         "variables": variables,
     }
+    parts = [npz_bytes, json.dumps(spec, sort_keys=True).encode(), source.encode(), core_source.encode(),
+             expression_source.encode()]
+    if reduced:
+        spec["kind"] = "reduction"
+        kernel_source = MODE_SOLVE_SOURCE.read_text(encoding="utf-8")
+        parts[1] = json.dumps(spec, sort_keys=True).encode()
+        parts.append(kernel_source.encode())
     digest = hashlib.sha256()
-    for part in (npz_bytes, json.dumps(spec, sort_keys=True).encode(), source.encode(), core_source.encode(),
-                 expression_source.encode()):
+    for part in parts:
         digest.update(part)
     module = f"squeal_fmu{fmi_version}_{digest.hexdigest()[:16]}"
     spec["module"] = module
     spec["core_module"] = f"{module}_core"
     spec["expression_module"] = f"{module}_expression"
+    if reduced:
+        spec["mode_solve_module"] = f"{module}_mode_solve"
     path.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="squeal_fmu_") as tmp:
         tmp = Path(tmp)
@@ -476,13 +576,16 @@ def build_fmu(system: ParametricSystem, path, *, n_outputs: int = 20, band_hz=(0
         src.mkdir()
         script = src / f"{module}.py"
         script.write_text(source, encoding="utf-8")
-        files = [src / "interface.json", src / "terms.npz", src / f"{spec['core_module']}.py", src / "requirements.txt",
-                 src / f"{spec['expression_module']}.py"]
+        files = [src / "interface.json", src / ("reduction.npz" if reduced else "terms.npz"),
+                 src / f"{spec['core_module']}.py", src / "requirements.txt", src / f"{spec['expression_module']}.py"]
         files[0].write_text(json.dumps(spec, indent=1), encoding="utf-8")
         files[1].write_bytes(npz_bytes)
         files[2].write_text(core_source, encoding="utf-8")
         files[3].write_text(RUNTIME_REQUIREMENTS, encoding="utf-8")  # for `pythonfmu deploy -f FILE.fmu`
         files[4].write_text(expression_source, encoding="utf-8")
+        if reduced:
+            files.append(src / f"{spec['mode_solve_module']}.py")
+            files[5].write_text(kernel_source, encoding="utf-8")
         out = tmp / "out"
         out.mkdir()
         saved_path = list(sys.path)
@@ -494,7 +597,7 @@ def build_fmu(system: ParametricSystem, path, *, n_outputs: int = 20, band_hz=(0
         finally:
             # the builders leave the script folder on sys.path and the modules imported: undo both
             sys.path[:] = saved_path
-            for m in (module, spec["core_module"], spec["expression_module"]):
+            for m in (module, spec["core_module"], spec["expression_module"], spec.get("mode_solve_module")):
                 sys.modules.pop(m, None)
         _rewrite(Path(raw), path, variables, fix_model_description3 if fmi_version == 3 else fix_model_description)
     return path

@@ -6,6 +6,12 @@ The FMU (:func:`fmu.build.build_fmu`) stores every term of the affine operators 
 the damping ratios - can change at run time: the slave (:mod:`fmu.slave_core`) parses the texts
 with a copy of :mod:`squeal.expression` shipped in the FMU and forms ``sum_i theta_i(p) A_i`` in
 the order and arithmetic of :meth:`squeal.affine.AffineOperator.evaluate`.
+
+A :class:`~squeal.core.parametric_reduction.ParametricReduction` is frozen by
+:func:`freeze_reduction` into the arrays of ``reduction.npz``: its padded per-mode term stacks
+with the coefficient texts, the anchors, starts and snapshots, the varied parameters' ranges,
+the other parameters' values and the region; the slave evaluates them with the shipped
+:mod:`squeal.mode_solve`.
 """
 
 from __future__ import annotations
@@ -13,10 +19,11 @@ from __future__ import annotations
 import numpy as np
 
 from squeal.core.parametric import ParametricSystem
+from squeal.core.parametric_reduction import ParametricReduction
 from squeal.errors import ParameterError
 from squeal.expression import Expression, ExpressionError
 
-__all__ = ["freeze"]
+__all__ = ["freeze", "freeze_reduction"]
 
 
 def _probes(system: ParametricSystem) -> list[dict]:
@@ -65,4 +72,46 @@ def freeze(system: ParametricSystem) -> dict[str, np.ndarray]:
             out[f"{name}{i}"] = np.ascontiguousarray(m)
         out[f"{name}_count"] = np.array(len(op))
         out[f"{name}_coefficient"] = np.array([c.text for c in op.coefficients], dtype=str)
+    return out
+
+
+def freeze_reduction(reduction: ParametricReduction) -> dict[str, np.ndarray]:
+    """The arrays of ``reduction.npz`` (see :class:`fmu.slave_core.ReducedBrakeModel`).
+
+    ``M``, ``C``, ``K`` (n_terms, n_modes, m, m), ``pad``, ``anchors``, ``starts``: the padded
+    per-mode arrays of the reduction's evaluation (:mod:`squeal.mode_solve`); ``<X>_coefficient``:
+    the terms' coefficient texts (checked to read back as the coefficients, as :func:`freeze` does);
+    ``names``, ``lower``, ``upper``: the varied parameters and their ranges; ``snapshots``
+    (n_snapshots, n_varied): the snapshot points' values; ``base_names``, ``base_values``: every
+    other parameter (``mu`` and ``Omega`` included when not varied); ``region``: sigma_lo,
+    sigma_hi (1/s), omega_lo, omega_hi (rad/s).
+    """
+    if not isinstance(reduction, ParametricReduction):
+        raise ParameterError(f"freeze_reduction: expected a ParametricReduction, not {type(reduction).__name__}")
+    if not reduction.modes:
+        raise ParameterError("freeze_reduction: the reduction tracks no mode")
+    system, pack = reduction.system, reduction._pack
+    probes = _probes(system)
+    out: dict[str, np.ndarray] = {}
+    for name in ("M", "C", "K"):
+        op = getattr(system, name)
+        for i, c in enumerate(op.coefficients):
+            _check_text(c, probes, f"{name} term {i}")
+        out[name] = np.ascontiguousarray(pack[name])
+        out[f"{name}_coefficient"] = np.array([c.text for c in op.coefficients], dtype=str)
+    for key in ("pad", "anchors", "starts"):
+        out[key] = np.ascontiguousarray(pack[key])
+    for key in ("M", "C", "K", "starts"):
+        if not np.all(np.isfinite(out[key])):
+            raise ParameterError(f"freeze_reduction: the reduction's {key} has non-finite entries")
+    names = [r[0] for r in reduction.ranges]
+    out["names"] = np.array(names, dtype=str)
+    out["lower"] = np.array([r[1] for r in reduction.ranges], dtype=float)
+    out["upper"] = np.array([r[2] for r in reduction.ranges], dtype=float)
+    out["snapshots"] = np.array([[s[k] for k in names] for s in reduction.snapshots], dtype=float).reshape(-1, len(names))
+    base = {k: v for k, v in reduction.base.parameter_values().items() if k not in names}
+    out["base_names"] = np.array(list(base), dtype=str)
+    out["base_values"] = np.array([float(v) for v in base.values()], dtype=float)
+    r = reduction.region
+    out["region"] = np.array([r.sigma_lo, r.sigma_hi, r.omega_lo, r.omega_hi], dtype=float)
     return out

@@ -66,7 +66,7 @@ class SquealBrakeSlave(Fmi2Slave):
         self.modelName = spec["model_name"]
         self.description = spec.get("description")
         self.author = "squeal"
-        self._model = core.BrakeModel(here, spec, lambda message: self.log(message, Fmi2Status.error))
+        self._model = core.make_model(here, spec, lambda message: self.log(message, Fmi2Status.error))
         for v in spec["variables"]:
             self._register(v)
         self._model.value_refs = {v["role"][1]: var.value_reference for v, var in zip(spec["variables"], self.vars.values())

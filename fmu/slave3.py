@@ -52,7 +52,7 @@ class SquealBrakeSlave3(Fmi3Slave):
         self.description = spec.get("description")
         self.author = "squeal"
         self._time = 0.0
-        self._model = core.BrakeModel(here, spec, lambda message: self.log(message, Fmi3Status.error))
+        self._model = core.make_model(here, spec, lambda message: self.log(message, Fmi3Status.error))
         for v in spec["variables"]:
             self._register(v)
         self._model.value_refs = {v["role"][1]: var.value_reference for v, var in zip(spec["variables"], self.vars.values())

@@ -15,6 +15,10 @@ At an operating point :class:`BrakeModel` forms ``M, C, K`` as the weighted sums
 eigenproblem of :func:`squeal.core.eigen.solve_standard` and keeps one of each conjugate pair
 (omega > 0), as :func:`squeal.core.eigen.spectrum` does; so the outputs are the library's.
 
+The FMU of a mode-wise parametric reduction (``spec["kind"] == "reduction"``) is
+:class:`ReducedBrakeModel` (:func:`make_model` picks the class): it reads ``reduction.npz`` and
+evaluates with the shipped copy of :mod:`squeal.mode_solve`.
+
 Errors never raise (see the slave scripts: an exception would reach pythonfmu's C++ layer): a
 refused value is logged and not taken, and until that variable gets a valid value every output
 is NaN and the next step is refused; a failed solve likewise until an input changes. The Integer
@@ -227,7 +231,7 @@ class BrakeModel:
 
     def __init__(self, here, spec, log):
         self.log = log
-        self.terms = load_terms(here, spec)
+        self.terms = self.load(here, spec)
         self.n = int(spec["n"])
         self.n_outputs = int(spec["n_outputs"])
         self.values = {}
@@ -251,6 +255,9 @@ class BrakeModel:
         self.step_refused = None  # (status, message) of a refused fmi2DoStep arguments
         self.t_end = None  # end of the last accepted step (or the start time)
         self.steps = 0
+
+    def load(self, here, spec):
+        return load_terms(here, spec)
 
     # -- inputs and parameters ---------------------------------------------------------------
     def refuse(self, key, message, status=OUT_OF_RANGE):
@@ -364,6 +371,26 @@ class BrakeModel:
             return -1, "the frozen terms"
         return self.value_refs.get(key, -1), f"{key} = {self.values[key]!r}"
 
+    def where(self):
+        """The current point, for messages."""
+        return f"mu = {self.values['mu']}, omega = {self.values['omega']} rad/s"
+
+    def eigenvalues(self, band):
+        """The kept eigenvalues at the current inputs, ascending in omega; None (with :attr:`failed` set) to refuse the point."""
+        M, C, K, sums, parts = self.assemble()
+        lam, lam_max = solve(M, C, K)
+        estimate = conditioning(M, C, K, sums, lam, lam_max, band)
+        if not estimate <= ROUNDING_TOL:
+            vr, what = self._dominant_input(parts)
+            self.failed = (ILL_CONDITIONED,
+                           f"ill-conditioned at {self.where()}: the rounding error of the "
+                           f"in-band eigenvalues is estimated at {estimate:.3g} |lambda| (|lambda|_max = "
+                           f"{lam_max:.4g} 1/s), above the {ROUNDING_TOL:g} |lambda| at which the outputs "
+                           f"decide stability; the stiffest terms come from {what}; the outputs are NaN until "
+                           "an input changes", vr)
+            return None
+        return lam
+
     def compute(self):
         """Solve at the current inputs; True on success. Never raises."""
         self.dirty = False
@@ -375,21 +402,11 @@ class BrakeModel:
         if self.refused:
             self.set_nan()
             return False
-        mu, omega = v["mu"], v["omega"]
         self.solves += 1
         try:
             with np.errstate(all="ignore"):
-                M, C, K, sums, parts = self.assemble()
-                lam, lam_max = solve(M, C, K)
-                estimate = conditioning(M, C, K, sums, lam, lam_max, (lo, hi))
-            if not estimate <= ROUNDING_TOL:
-                vr, what = self._dominant_input(parts)
-                self.failed = (ILL_CONDITIONED,
-                               f"ill-conditioned at mu = {mu}, omega = {omega} rad/s: the rounding error of the "
-                               f"in-band eigenvalues is estimated at {estimate:.3g} |lambda| (|lambda|_max = "
-                               f"{lam_max:.4g} 1/s), above the {ROUNDING_TOL:g} |lambda| at which the outputs "
-                               f"decide stability; the stiffest terms come from {what}; the outputs are NaN until "
-                               "an input changes", vr)
+                lam = self.eigenvalues((lo, hi))
+            if lam is None:
                 self.log(self.failed[1])
                 self.set_nan()
                 return False
@@ -399,7 +416,7 @@ class BrakeModel:
             return True
         except Exception as exc:  # noqa: BLE001 - an exception must not reach pythonfmu
             self.failed = (EIGEN_SOLVE_FAILED,
-                           f"eigen solve failed at mu = {mu}, omega = {omega} rad/s: {type(exc).__name__}: {exc}; "
+                           f"eigen solve failed at {self.where()}: {type(exc).__name__}: {exc}; "
                            "the outputs are NaN until an input changes", -1)
             self.log(self.failed[1])
             self.set_nan()
@@ -466,3 +483,48 @@ class BrakeModel:
             self.log(self.failed[1])
             return False
         return self.out is not None
+
+
+class ReducedBrakeModel(BrakeModel):
+    """The FMU of a mode-wise parametric reduction (``spec["kind"] == "reduction"``, ``reduction.npz``).
+
+    The inputs are the reduction's varied parameters; the others keep the values they had when
+    the reduction was built (``base_names``, ``base_values``). At a point every term's weight is
+    its coefficient (parsed from its text) at those values, and the modes' eigenvalues come from
+    the library's kernel :func:`squeal.mode_solve.solve_modes`, shipped as ``spec["mode_solve_module"]``;
+    the outputs are those of the eigenvalues in the reduction's region (``region``: sigma_lo,
+    sigma_hi, omega_lo, omega_hi), as ``ParametricReduction.solve`` returns them, in the band.
+    A mode whose eigenvalue is not finite fails the point (EIGEN_SOLVE_FAILED); no rounding
+    estimate is made (the blocks are small and the reduction's accuracy is that of its build).
+    """
+
+    def load(self, here, spec):
+        self.kernel = importlib.import_module(spec["mode_solve_module"])
+        parse = importlib.import_module(spec["expression_module"]).Expression
+        with np.load(os.path.join(here, "reduction.npz")) as data:
+            self.pack = {key: data[key] for key in ("M", "C", "K", "pad", "anchors", "starts")}
+            self.coefficients = {key: [parse(str(t)) for t in data[f"{key}_coefficient"]] for key in ("M", "C", "K")}
+            self.varied = [str(x) for x in data["names"]]
+            self.lower, self.upper = data["lower"], data["upper"]
+            self.snapshot_coordinates = self.kernel.unit_coordinates(data["snapshots"], self.lower, self.upper)
+            self.region = tuple(float(x) for x in data["region"])
+            self.base = {str(k): float(x) for k, x in zip(data["base_names"], data["base_values"])}
+        return None
+
+    def where(self):
+        return ", ".join(f"{name} = {self.values[key]}" for name, key in self.parameters.items())
+
+    def eigenvalues(self, band):
+        values = {**self.base, **{name: self.values[key] for name, key in self.parameters.items()}}
+        weights = {key: [c(values) for c in cs] for key, cs in self.coefficients.items()}
+        x = self.kernel.unit_coordinates([values[name] for name in self.varied], self.lower, self.upper)
+        lam, _, _ = self.kernel.solve_modes(self.pack, weights, self.kernel.snapshot_order(self.snapshot_coordinates, x))
+        if not np.all(np.isfinite(lam)):
+            raise FloatingPointError(f"{int(np.sum(~np.isfinite(lam)))} of the {lam.size} modes have no finite eigenvalue")
+        lam = lam[self.kernel.in_region(lam, *self.region)]
+        return lam[np.argsort(lam.imag, kind="stable")]
+
+
+def make_model(here, spec, log):
+    """The model of the FMU: :class:`ReducedBrakeModel` for a reduction, else :class:`BrakeModel`."""
+    return (ReducedBrakeModel if spec.get("kind") == "reduction" else BrakeModel)(here, spec, log)

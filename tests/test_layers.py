@@ -17,7 +17,7 @@ PACKAGES = ("squeal", "fmu", "transient")
 LAYERS = (
     ("base", ("squeal.errors", "squeal.checks", "squeal.io", "squeal.textfile", "squeal.progress", "squeal.threads",
               "squeal.paper", "squeal.distributions", "squeal.measurements", "squeal.plots", "squeal.expression",
-              "squeal.affine")),
+              "squeal.affine", "squeal.mode_solve")),
     ("parts", ("squeal.disc", "squeal.stationary")),
     ("face", ("squeal",)),  # the package's own face: squeal/__init__.py (disc models and errors)
     ("core", ("squeal.core",)),

@@ -50,10 +50,10 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg
 import scipy.optimize
 import scipy.sparse as sps
 
+from .. import mode_solve
 from ..errors import ParameterError, nearest
 from .eigen import Spectrum
 from .parametric import OperatingPoint, ParametricSystem, RESERVED
@@ -286,13 +286,15 @@ class ParametricReduction:
 
     def coordinates(self, point: OperatingPoint) -> np.ndarray:
         v = point.parameter_values()
-        return np.array([(v[name] - lo) / (hi - lo) for name, lo, hi in self.ranges])
+        return mode_solve.unit_coordinates([v[name] for name, _, _ in self.ranges], *self._bounds())
+
+    def _bounds(self):
+        return [lo for _, lo, _ in self.ranges], [hi for _, _, hi in self.ranges]
 
     def _nearest_snapshot(self, point: OperatingPoint) -> np.ndarray:
         """Snapshot indices ordered by distance to *point* in the box's unit coordinates."""
-        x = self.coordinates(point)
-        snaps = np.array([[ (s[name] - lo) / (hi - lo) for name, lo, hi in self.ranges] for s in self.snapshots])
-        return np.argsort(np.linalg.norm(snaps - x, axis=1), kind="stable")
+        snaps = mode_solve.unit_coordinates([[s[name] for name, _, _ in self.ranges] for s in self.snapshots], *self._bounds())
+        return mode_solve.snapshot_order(snaps, self.coordinates(point))
 
     def solve_modes(self, point: OperatingPoint, *, iterations: int = 8, method: str = "rqi"):
         """Every tracked mode's eigenvalue and reduced right and left vectors at *point*.
@@ -313,23 +315,10 @@ class ParametricReduction:
         if method not in ("rqi", "eig"):
             raise ParameterError(f"solve_modes: method must be 'rqi' or 'eig' but found {method!r}")
         self.check(point)
-        pk = self._pack
         values = point.parameter_values()
-        Mb, Db, Kb = (np.einsum("i,ibjk->bjk", np.array(getattr(self.system, key).weights(values)), pk[key])
-                      if pk[key].shape[0] else np.zeros(pk[key].shape[1:]) for key in ("M", "C", "K"))
-        order = self._nearest_snapshot(point)
-        lam0, x0 = _starts(pk["anchors"], pk["starts"], order)
-        big = (100.0 * np.nanmax(np.abs(pk["anchors"]), initial=1.0)) ** 2
-        i, j = np.nonzero(pk["pad"])
-        Mb, Kb = Mb.astype(np.result_type(Mb, Kb, Db)), Kb.astype(np.result_type(Mb, Kb, Db))
-        Mb[i, j, j], Kb[i, j, j] = 1.0, big
-        if method == "rqi":
-            lam, X, Y, ok = _rqi(Mb, Db, Kb, lam0, x0, iterations)
-        else:
-            lam, X, Y, ok = lam0.copy(), x0.copy(), x0.copy(), np.zeros(lam0.size, bool)
-        for k in np.flatnonzero(~ok):
-            lam[k], X[k], Y[k] = _nearest_ritz(Mb[k], Db[k], Kb[k], lam0[k])
-        return lam, X, Y
+        weights = {key: getattr(self.system, key).weights(values) for key in ("M", "C", "K")}
+        return mode_solve.solve_modes(self._pack, weights, self._nearest_snapshot(point), iterations=iterations,
+                                      method=method)
 
     def solve(self, point: OperatingPoint, solver=None, left: bool = False, vectors: bool = True,
               everything: bool = False, method: str = "rqi") -> Spectrum:
@@ -358,62 +347,6 @@ class ParametricReduction:
         """Backward errors and eigenvalue error bounds of the lifted pairs at *point* (sparse products with the full model)."""
         s = self.solve(point, left=True, everything=everything)
         return pair_errors(self.system, point, s.eigenvalues, s.vectors, s.left)
-
-
-def _starts(anchors: np.ndarray, starts: np.ndarray, order: np.ndarray):
-    """Per mode, its eigenvalue and reduced vector at the nearest snapshot where it was found."""
-    lam = np.empty(anchors.shape[0], complex)
-    X = np.empty((anchors.shape[0], starts.shape[2]), complex)
-    for i in range(anchors.shape[0]):
-        s = order[np.argmax(~np.isnan(anchors[i, order]))]
-        lam[i], X[i] = anchors[i, s], starts[i, s]
-    return lam, X
-
-
-def _rqi(M, D, K, lam, x, iterations: int):
-    """Batched two-sided Rayleigh quotient iteration for ``(lam^2 M + lam D + K) x = 0`` (one eigenvalue per batch entry).
-
-    Each step: ``x <- P(lam)^-1 P'(lam) x``, ``y <- P(lam)^-T P'(lam)^T y`` and lam the root of
-    ``y^T P(lam) x = 0`` nearest the current one. Converged: the small residual
-    ``||P(lam) x|| / ((|lam|^2 ||M|| + |lam| ||D|| + ||K||) ||x||)`` below 100 eps.
-    """
-    eps = np.finfo(float).eps
-    scale = lambda lam: (np.abs(lam) ** 2 * np.linalg.norm(M, axis=(1, 2)) + np.abs(lam) * np.linalg.norm(D, axis=(1, 2))
-                         + np.linalg.norm(K, axis=(1, 2)))
-    x = x / np.linalg.norm(x, axis=1, keepdims=True)
-    y = x.copy()
-    ok = np.zeros(lam.size, bool)
-    for _ in range(iterations):
-        P = lam[:, None, None] ** 2 * M + lam[:, None, None] * D + K
-        dP = 2 * lam[:, None, None] * M + D
-        try:
-            x = np.linalg.solve(P, np.einsum("bij,bj->bi", dP, x)[..., None])[..., 0]
-            y = np.linalg.solve(np.swapaxes(P, 1, 2), np.einsum("bji,bj->bi", dP, y)[..., None])[..., 0]
-        except np.linalg.LinAlgError:  # an exactly singular P(lam): lam is an eigenvalue to working precision
-            break
-        x = x / np.linalg.norm(x, axis=1, keepdims=True)
-        y = y / np.linalg.norm(y, axis=1, keepdims=True)
-        a = np.einsum("bi,bij,bj->b", y, M, x)
-        b = np.einsum("bi,bij,bj->b", y, D, x)
-        c = np.einsum("bi,bij,bj->b", y, K, x)
-        disc = np.sqrt(b * b - 4 * a * c)
-        r1, r2 = (-b + disc) / (2 * a), (-b - disc) / (2 * a)
-        lam = np.where(np.abs(r1 - lam) <= np.abs(r2 - lam), r1, r2)
-        res = np.linalg.norm(np.einsum("bij,bj->bi", lam[:, None, None] ** 2 * M + lam[:, None, None] * D + K, x), axis=1)
-        ok = res <= 100 * eps * scale(lam)
-        if ok.all():
-            break
-    return lam, x, y, ok & np.isfinite(lam)
-
-
-def _nearest_ritz(M, D, K, anchor):
-    """The Ritz value of one block nearest *anchor* by a dense eigen solve, with its right and left vectors."""
-    m = M.shape[0]
-    A = np.block([[np.zeros((m, m)), np.eye(m)], [-np.linalg.solve(M, K), -np.linalg.solve(M, D)]])
-    lam, Z = np.linalg.eig(A)
-    k = int(np.argmin(np.abs(lam - anchor)))
-    P = lam[k] ** 2 * M + lam[k] * D + K
-    return lam[k], Z[:m, k] / np.linalg.norm(Z[:m, k]), scipy.linalg.svd(P.T)[2][-1].conj()
 
 
 def _point(system: ParametricSystem, base: OperatingPoint, ranges, values: Mapping[str, float]) -> OperatingPoint:

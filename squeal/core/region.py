@@ -85,6 +85,7 @@ import scipy.sparse as sps
 import scipy.sparse.linalg as spla
 
 from ..checks import finite
+from ..mode_solve import in_region
 from ..errors import ParameterError
 from .eigen import solve_pencil
 from .eigencount import RegionCount, clear_contour, count_eigenvalues, sparse_qep, splu_det_phase, superlu, with_conjugates
@@ -130,9 +131,7 @@ class Region:
 
     def contains(self, lam) -> np.ndarray:
         """Mask of *lam* in the closed rectangle with omega > 1e-12 |lambda| (one of each conjugate pair)."""
-        lam = np.asarray(lam)
-        return ((lam.real >= self.sigma_lo) & (lam.real <= self.sigma_hi) & (lam.imag >= self.omega_lo)
-                & (lam.imag <= self.omega_hi) & (lam.imag > 1e-12 * np.abs(lam)))
+        return in_region(lam, self.sigma_lo, self.sigma_hi, self.omega_lo, self.omega_hi)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,145 @@
+"""The evaluation kernel of a mode-wise parametric reduction: numpy and scipy only (no squeal imports).
+
+:class:`squeal.core.parametric_reduction.ParametricReduction` keeps every tracked mode's block
+as a padded stack of projected terms (``pack``: see :func:`solve_modes`); this module turns the
+terms' weights at a point into the modes' eigenvalues and reduced vectors. It is the base layer
+of the library and is also shipped inside the FMU of a reduction (:func:`fmu.build.build_fmu`
+copies this file as ``<module>_mode_solve.py``), so the FMU computes with the library's own code:
+the same operations in the same order, hence the same bits.
+
+``pack`` (a mapping of arrays):
+
+``M``, ``C``, ``K`` : (n_terms, n_modes, m, m)
+    Each term's projection onto each mode's block basis, padded with zeros to the largest block size m.
+``pad`` : (n_modes, m) of bool
+    True where an entry is padding (a decoupled DOF, put far above every eigenvalue of interest).
+``anchors`` : (n_modes, n_snapshots) of complex
+    Each mode's exact eigenvalue (1/s, rad/s) at each snapshot (NaN where it was not found).
+``starts`` : (n_modes, n_snapshots, m) of complex
+    Each mode's snapshot eigenvector in its block's coordinates.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+
+__all__ = ["combine", "in_region", "nearest_ritz", "rqi", "snapshot_order", "solve_modes", "solve_padded", "starts",
+           "unit_coordinates"]
+
+
+def unit_coordinates(values, lower, upper) -> np.ndarray:
+    """``(values - lower) / (upper - lower)`` elementwise: a point (or rows of points) in the unit box of the ranges."""
+    return (np.asarray(values, dtype=float) - np.asarray(lower, dtype=float)) / (
+        np.asarray(upper, dtype=float) - np.asarray(lower, dtype=float))
+
+
+def snapshot_order(snapshots: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Indices of the *snapshots* (rows, unit coordinates) ordered by Euclidean distance to *x* (ties: first taken first)."""
+    snapshots = np.asarray(snapshots, dtype=float).reshape(-1, np.size(x))
+    return np.argsort(np.linalg.norm(snapshots - np.asarray(x, dtype=float), axis=1), kind="stable")
+
+
+def combine(weights, stack: np.ndarray) -> np.ndarray:
+    """``sum_i weights[i] stack[i]`` over the terms (zeros of one term's shape when there is no term)."""
+    if not stack.shape[0]:
+        return np.zeros(stack.shape[1:])
+    return np.einsum("i,ibjk->bjk", np.array(weights), stack)
+
+
+def in_region(lam, sigma_lo: float, sigma_hi: float, omega_lo: float, omega_hi: float) -> np.ndarray:
+    """``sigma_lo <= Re <= sigma_hi``, ``omega_lo <= Im <= omega_hi`` and ``Im > 1e-12 |lam|`` (one of each conjugate pair)."""
+    lam = np.asarray(lam)
+    return ((lam.real >= sigma_lo) & (lam.real <= sigma_hi) & (lam.imag >= omega_lo) & (lam.imag <= omega_hi)
+            & (lam.imag > 1e-12 * np.abs(lam)))
+
+
+def starts(anchors: np.ndarray, starts: np.ndarray, order: np.ndarray):
+    """Per mode, its eigenvalue and reduced vector at the nearest snapshot where it was found."""
+    lam = np.empty(anchors.shape[0], complex)
+    X = np.empty((anchors.shape[0], starts.shape[2]), complex)
+    for i in range(anchors.shape[0]):
+        s = order[np.argmax(~np.isnan(anchors[i, order]))]
+        lam[i], X[i] = anchors[i, s], starts[i, s]
+    return lam, X
+
+
+def rqi(M, D, K, lam, x, iterations: int):
+    """Batched two-sided Rayleigh quotient iteration for ``(lam^2 M + lam D + K) x = 0`` (one eigenvalue per batch entry).
+
+    Each step: ``x <- P(lam)^-1 P'(lam) x``, ``y <- P(lam)^-T P'(lam)^T y`` and lam the root of
+    ``y^T P(lam) x = 0`` nearest the current one. Converged: the small residual
+    ``||P(lam) x|| / ((|lam|^2 ||M|| + |lam| ||D|| + ||K||) ||x||)`` below 100 eps.
+
+    Returns (lam, x, y, converged) per batch entry.
+    """
+    eps = np.finfo(float).eps
+    scale = lambda lam: (np.abs(lam) ** 2 * np.linalg.norm(M, axis=(1, 2)) + np.abs(lam) * np.linalg.norm(D, axis=(1, 2))
+                         + np.linalg.norm(K, axis=(1, 2)))
+    x = x / np.linalg.norm(x, axis=1, keepdims=True)
+    y = x.copy()
+    ok = np.zeros(lam.size, bool)
+    for _ in range(iterations):
+        P = lam[:, None, None] ** 2 * M + lam[:, None, None] * D + K
+        dP = 2 * lam[:, None, None] * M + D
+        try:
+            x = np.linalg.solve(P, np.einsum("bij,bj->bi", dP, x)[..., None])[..., 0]
+            y = np.linalg.solve(np.swapaxes(P, 1, 2), np.einsum("bji,bj->bi", dP, y)[..., None])[..., 0]
+        except np.linalg.LinAlgError:  # an exactly singular P(lam): lam is an eigenvalue to working precision
+            break
+        x = x / np.linalg.norm(x, axis=1, keepdims=True)
+        y = y / np.linalg.norm(y, axis=1, keepdims=True)
+        a = np.einsum("bi,bij,bj->b", y, M, x)
+        b = np.einsum("bi,bij,bj->b", y, D, x)
+        c = np.einsum("bi,bij,bj->b", y, K, x)
+        disc = np.sqrt(b * b - 4 * a * c)
+        r1, r2 = (-b + disc) / (2 * a), (-b - disc) / (2 * a)
+        lam = np.where(np.abs(r1 - lam) <= np.abs(r2 - lam), r1, r2)
+        res = np.linalg.norm(np.einsum("bij,bj->bi", lam[:, None, None] ** 2 * M + lam[:, None, None] * D + K, x), axis=1)
+        ok = res <= 100 * eps * scale(lam)
+        if ok.all():
+            break
+    return lam, x, y, ok & np.isfinite(lam)
+
+
+def nearest_ritz(M, D, K, anchor):
+    """The Ritz value of one block nearest *anchor* by a dense eigen solve, with its right and left vectors."""
+    m = M.shape[0]
+    A = np.block([[np.zeros((m, m)), np.eye(m)], [-np.linalg.solve(M, K), -np.linalg.solve(M, D)]])
+    lam, Z = np.linalg.eig(A)
+    k = int(np.argmin(np.abs(lam - anchor)))
+    P = lam[k] ** 2 * M + lam[k] * D + K
+    return lam[k], Z[:m, k] / np.linalg.norm(Z[:m, k]), scipy.linalg.svd(P.T)[2][-1].conj()
+
+
+def solve_padded(Mb, Db, Kb, pad, anchors, starts_, order, *, iterations: int = 8, method: str = "rqi"):
+    """Every mode's eigenvalue and reduced right and left vectors from its assembled block (*Mb*, *Db*, *Kb*: (n_modes, m, m)).
+
+    The padding DOFs get mass 1 and stiffness ``(100 max |anchor|)^2`` (decoupled, far above the
+    region); each mode starts from its eigenvalue and vector at the first snapshot of *order*
+    where it was found. ``method="rqi"``: :func:`rqi`, with :func:`nearest_ritz` for the modes it
+    does not converge for; ``"eig"``: :func:`nearest_ritz` for every mode.
+    """
+    if method not in ("rqi", "eig"):
+        raise ValueError(f"solve_modes: method must be 'rqi' or 'eig' but found {method!r}")
+    lam0, x0 = starts(anchors, starts_, order)
+    big = (100.0 * np.nanmax(np.abs(anchors), initial=1.0)) ** 2
+    i, j = np.nonzero(pad)
+    Mb, Kb = Mb.astype(np.result_type(Mb, Kb, Db)), Kb.astype(np.result_type(Mb, Kb, Db))
+    Mb[i, j, j], Kb[i, j, j] = 1.0, big
+    if method == "rqi":
+        lam, X, Y, ok = rqi(Mb, Db, Kb, lam0, x0, iterations)
+    else:
+        lam, X, Y, ok = lam0.copy(), x0.copy(), x0.copy(), np.zeros(lam0.size, bool)
+    for k in np.flatnonzero(~ok):
+        lam[k], X[k], Y[k] = nearest_ritz(Mb[k], Db[k], Kb[k], lam0[k])
+    return lam, X, Y
+
+
+def solve_modes(pack, weights, order, *, iterations: int = 8, method: str = "rqi"):
+    """(eigenvalues (n_modes,), X (n_modes, m), Y (n_modes, m)) of every mode of *pack* (module docstring)
+    at the point where the terms weigh *weights* = {"M": [...], "C": [...], "K": [...]}, started from
+    the snapshots in *order* (:func:`snapshot_order`). ``Y[i] @ P_i(lambda_i) ~ 0``: left vectors."""
+    Mb, Db, Kb = (combine(weights[key], pack[key]) for key in ("M", "C", "K"))
+    return solve_padded(Mb, Db, Kb, pack["pad"], pack["anchors"], pack["starts"], order, iterations=iterations,
+                        method=method)
