@@ -158,7 +158,7 @@ def bench_reduction_fmu(reduction: ParametricReduction, *, repeats: int = 20, wo
         for i in range(repeats):
             values = {name: lo + (hi - lo) * (((i + 0.5) / repeats * (k + 1)) % 1.0)
                       for k, (name, lo, hi) in enumerate(reduction.ranges)}
-            point = reduction.point(values)
+            point = reduction.at_values(values)
             points.append(({_VARIABLE_OF.get(k, k): x for k, x in values.items()},
                            lambda point=point: reduction.solve(point, vectors=False)))
         timed = _time_steps(path, tmp, points)

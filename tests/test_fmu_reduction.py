@@ -74,7 +74,7 @@ def red(tmp_path_factory):
 
 def library(r, values, band=BAND):
     """The outputs by the library: ``ParametricReduction.solve`` ranked as the FMU ranks them."""
-    return rank_modes(r.solve(r.point(values), vectors=False), band, N_OUT)
+    return rank_modes(r.solve(r.at_values(values), vectors=False), band, N_OUT)
 
 
 def test_validate_and_inputs(red):
@@ -124,7 +124,7 @@ def test_outputs_agree_with_the_exact_solve_to_the_reduction_tolerance(red):
             inst.set(omega=omega)
             inst.fmu.doStep(t, 0.1)
             t += 0.1
-            point = r.point({"Omega": omega})
+            point = r.point(omega=omega)
             lam = solve_region_dense(*system.matrices(point), REGION).eigenvalues
             got = inst.outputs()
             lam_max = np.abs(lam).max()
@@ -192,7 +192,8 @@ def test_fmi3_with_two_varied_parameters(tmp_path):
     assert validate_fmu(str(path)) == []
     v = {x.name: x for x in read_model_description(str(path)).modelVariables}
     assert [k for k, x in v.items() if x.causality == "input"] == ["omega", "friction_scale"]
-    assert float(v["friction_scale"].start) == 1.3 and float(v["omega"].start) == 5.0  # base in range; else the middle
+    # the start values are the base point, every varied parameter of which reduce_parametric puts in its range
+    assert float(v["friction_scale"].start) == 1.3 and float(v["omega"].start) == r.base.omega == 2.0
     signals = np.array([(0.0, 2.0, 0.5), (1.0, 8.0, 1.5)],
                        dtype=[("time", float), ("omega", float), ("friction_scale", float)])
     res = simulate_fmu(unzipped(path), stop_time=1.0, output_interval=0.1, input=signals,

@@ -71,7 +71,7 @@ def reduction(system):
 
 def _compare(system, red, values):
     """(max relative eigenvalue error, max backward error, max error / bound) at one point, against the dense solve."""
-    p = red.point(values)
+    p = red.at_values(values)
     M, D, K = system.matrices(p)
     exact = solve_region_dense(M, D, K, REGION, left=True)
     s = red.solve(p, left=True)
@@ -96,13 +96,13 @@ def test_reduction_converges_and_matches_dense_solves_between_snapshots(system, 
         assert ratio <= SAFETY, ratio
         assert err <= SAFETY * 1e-8
         assert eta <= SAFETY * 1e-10
-        s = reduction.solve(reduction.point({"Omega": omega}), vectors=False)
+        s = reduction.solve(reduction.point(omega=omega), vectors=False)
         assert np.array_equal(np.sign(s.eigenvalues.real[np.argsort(s.eigenvalues.imag)]),
                               np.sign(exact.eigenvalues.real))  # the stability of every mode
 
 
 def test_rayleigh_iteration_equals_the_dense_block_solve(reduction):
-    p = reduction.point({"Omega": 2.2})
+    p = reduction.point(omega=2.2)
     a = reduction.solve(p, method="rqi")
     b = reduction.solve(p, method="eig")
     # the same Ritz value of the same small block by two solvers: to rounding in that block
@@ -126,6 +126,6 @@ def test_refusals(system, reduction):
     with pytest.raises(ParameterError, match="lower < upper"):
         reduce_parametric(system, REGION, {"Omega": (2, 1)}, base=base, snapshot=dense_snapshot)
     with pytest.raises(ParameterError, match="outside the reduction's range"):
-        reduction.point({"Omega": 5.0})
-    with pytest.raises(ParameterError, match="not varied"):
-        reduction.point({"friction_scale": 1.0})
+        reduction.point(omega=5.0)
+    with pytest.raises(ParameterError, match="reduce over .friction_scale. too"):
+        reduction.point(values={"friction_scale": 1.5})
