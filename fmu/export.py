@@ -17,6 +17,10 @@ def build_from_config(cfg: dict | Case, path, *, n_outputs: int = 20, model_name
                       model=None, fmi_version: int = 2):
     """``squeal fmu build``: model_build.build_model(cfg, projected=True), then :func:`fmu.build.build_fmu` of its projected system.
 
+    For an imported FE brake the FMU is that of its parametric reduction (``[reduction]
+    parameters`` are the inputs, over their declared ranges); a reduction that did not reach its
+    tolerances is refused.
+
     Every named parameter of the projected system becomes an input (the springs) or a fixed
     parameter (the damping ratios; exact, as every term of the operators is frozen),
     the band limits are the Case's ``band_hz`` (``[analysis] band_hz``), the start values of mu and
@@ -41,8 +45,22 @@ def build_from_config(cfg: dict | Case, path, *, n_outputs: int = 20, model_name
     start = case.fmu_start
     say("FMU")
     t1 = time.perf_counter()
-    out = build_fmu(model.projected.system, path, n_outputs=n_outputs, band_hz=case.band_hz,
-                    mu=start.mu, omega=start.omega,
-                    model_name=model_name, fmi_version=fmi_version)
+    if model.is_fe:  # the parametric reduction: inputs are its varied parameters
+        red = model.projected
+        if not red.converged:
+            last = red.steps[-1]
+            raise ParameterError(
+                f"the reduction of {model.brake.name} did not reach its tolerances in {len(red.snapshots)} snapshots "
+                f"(estimated eigenvalue error {last.max_eigenvalue_error:.2e}, backward error {last.max_backward_error:.2e}): "
+                "an FMU of it could return wrong eigenvalues; raise [reduction] max_snapshots or loosen the tolerances")
+        omega = start.omega if "Omega" in red.varied and red.ranges[red.varied.index("Omega")][1] <= start.omega <= \
+            red.ranges[red.varied.index("Omega")][2] else None
+        out = build_fmu(red, path, n_outputs=n_outputs, band_hz=case.band_hz,
+                        mu=start.mu if "mu" in red.varied else None, omega=omega,
+                        model_name=model_name, fmi_version=fmi_version)
+    else:
+        out = build_fmu(model.projected.system, path, n_outputs=n_outputs, band_hz=case.band_hz,
+                        mu=start.mu, omega=start.omega,
+                        model_name=model_name, fmi_version=fmi_version)
     info = {**model.info, "seconds_fmu": time.perf_counter() - t1, "seconds_fmu_total": time.perf_counter() - t0}
     return out, info

@@ -38,7 +38,9 @@ def run_build(args) -> int:
     say = progress_lines(args.quiet)
     path, info = build_from_config(case, args.output, n_outputs=args.outputs, model_name=args.model_name,
                                    progress=say, fmi_version=args.fmi)
-    dofs = info.get("projected_dofs", "?")
-    print(f"wrote {path}: FMI {args.fmi}.0 co-simulation, {dofs} projected DOFs, {args.outputs} ranked modes; "
+    dofs = (f"{info['projected_dofs']} projected DOFs" if "projected_dofs" in info else
+            f"{info['reduced_modes']} reduced modes ({info['reduced_basis']} basis columns, {info['snapshots']} snapshots)"
+            if "reduced_modes" in info else "? DOFs")
+    print(f"wrote {path}: FMI {args.fmi}.0 co-simulation, {dofs}, {args.outputs} ranked modes; "
           f"model {info.get('seconds_total', 0.0):.1f} s, FMU {info['seconds_fmu']:.1f} s")
     return 0
