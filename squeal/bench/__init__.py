@@ -26,6 +26,7 @@ BENCHMARKS: dict[str, tuple[str, str]] = {
     "propensity": ("suite", "bench_propensity"),
     "disc": ("suite", "bench_disc"),
     "threads": ("suite", "bench_threads"),
+    "fe-brake": ("fe_brake", "bench_fe_brake"),
 }
 
 
