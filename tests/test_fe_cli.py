@@ -148,3 +148,17 @@ def test_fe_configuration_refusals(brake_toml, tmp_path, capsys):
     bad.write_text(brake_toml.read_text().replace("[analysis]", "[analysiss]").replace('file = "', f'file = "{brake_toml.parent}/'))
     assert main(["analyze", str(bad), "--out", str(tmp_path)]) == 2
     assert "analysis" in capsys.readouterr().err
+
+
+def test_propensity_falls_back_to_exact_solves_when_the_reduction_falls_short(brake_toml, tmp_path, capsys):
+    short = tmp_path / "short.toml"
+    short.write_text(brake_toml.read_text().replace("training_points = 17", "training_points = 17\nmax_snapshots = 3")
+                     .replace('file = "', f'file = "{brake_toml.parent}/'))
+    out = tmp_path / "p.jsonl"
+    assert main(["propensity", str(short), "--samples", "4", "--workers", "1", "--out", str(out)]) == 0
+    assert "every sample is solved exactly" in capsys.readouterr().err
+    for line in out.read_text().splitlines():
+        r = json.loads(line)
+        if "index" in r:
+            dense = _dense(brake_toml, 3.0, r["inputs"]["friction_scale"])
+            assert abs(r["max_sigma_per_s"] - dense.real.max()) <= 1e-9 * np.abs(dense).max()

@@ -125,15 +125,17 @@ def _fe_spec(cfg):
 
 
 def _fe_evaluator(case, spec, say):
-    """A SystemEvaluator of the FE brake's parametric reduction over the sampled inputs' supports."""
-    from ..model.build import fe_reduction
+    """A SystemEvaluator of the FE brake's parametric reduction over the sampled inputs' supports; the exact
+    region solve of every sample where the reduction does not reach its tolerances."""
+    from ..model.build import RegionSolver, fe_reduction, fe_region
     from ..studies.propensity import SystemEvaluator
 
     ranges = {{"omega": "Omega"}.get(d.name, d.name): (d.low, d.high) for d in spec.inputs}
     say(f"parametric reduction over {', '.join(ranges)}")
     red = fe_reduction(case, ranges=ranges, progress=say)
-    if not red.converged:
-        say(f"warning: the reduction did not reach its tolerances in {len(red.snapshots)} snapshots "
-            f"(eigenvalue error estimate {red.steps[-1].max_eigenvalue_error:.2e}, backward error "
-            f"{red.steps[-1].max_backward_error:.2e})")
-    return SystemEvaluator(red, red.base.mu, red.base.omega)
+    if red.converged:
+        return SystemEvaluator(red, red.base.mu, red.base.omega)
+    say(f"the reduction did not reach its tolerances in {len(red.snapshots)} snapshots (eigenvalue error estimate "
+        f"{red.steps[-1].max_eigenvalue_error:.2e}, backward error {red.steps[-1].max_backward_error:.2e}): "
+        "every sample is solved exactly (sparse region solve; seconds per sample)")
+    return SystemEvaluator(RegionSolver(case.config["fe_brake"].system, fe_region(case)), red.base.mu, red.base.omega)

@@ -14,6 +14,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse as sps
 
 from .case import Case, as_case
 from .config import disc_from_config
@@ -328,8 +329,21 @@ class RegionSolver:
     def parameter_names(self):
         return self.system.parameter_names
 
+    @property
+    def nominal_values(self):
+        return self.system.nominal_values
+
     def point(self, mu: float, omega: float, values=None):
         return self.system.point(mu, omega, values)
+
+    def fingerprint_arrays(self):
+        """The arrays a result depends on (for a resume check): every term's matrix."""
+        for key in ("M", "C", "K"):
+            for _, A in getattr(self.system, key):
+                A = sps.csr_matrix(A)
+                yield A.data
+                yield A.indices
+                yield A.indptr
 
     def solve(self, point, solver=None, left: bool = False, vectors: bool = True) -> Spectrum:
         M, D, K = self.system.matrices(point)
