@@ -24,8 +24,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
-__all__ = ["combine", "in_region", "nearest_ritz", "rqi", "snapshot_order", "solve_modes", "solve_padded", "starts",
-           "unit_coordinates"]
+__all__ = ["combine", "in_region", "nearest_ritz", "rqi", "size_classes", "snapshot_order", "solve_modes", "solve_padded",
+           "starts", "unit_coordinates"]
 
 
 def unit_coordinates(values, lower, upper) -> np.ndarray:
@@ -44,7 +44,7 @@ def combine(weights, stack: np.ndarray) -> np.ndarray:
     """``sum_i weights[i] stack[i]`` over the terms (zeros of one term's shape when there is no term)."""
     if not stack.shape[0]:
         return np.zeros(stack.shape[1:])
-    return np.einsum("i,ibjk->bjk", np.array(weights), stack)
+    return np.tensordot(np.array(weights), stack, axes=1)
 
 
 def in_region(lam, sigma_lo: float, sigma_hi: float, omega_lo: float, omega_hi: float) -> np.ndarray:
@@ -64,40 +64,53 @@ def starts(anchors: np.ndarray, starts: np.ndarray, order: np.ndarray):
     return lam, X
 
 
-def rqi(M, D, K, lam, x, iterations: int):
+def rqi(M, D, K, lam, x, iterations: int, norms=None):
     """Batched two-sided Rayleigh quotient iteration for ``(lam^2 M + lam D + K) x = 0`` (one eigenvalue per batch entry).
 
     Each step: ``x <- P(lam)^-1 P'(lam) x``, ``y <- P(lam)^-T P'(lam)^T y`` and lam the root of
     ``y^T P(lam) x = 0`` nearest the current one. Converged: the small residual
     ``||P(lam) x|| / ((|lam|^2 ||M|| + |lam| ||D|| + ||K||) ||x||)`` below 100 eps.
 
+    *norms*: the (||M||, ||D||, ||K||) of each entry for the criterion (default those of M, D, K; give
+    those without the padding DOFs, whose large stiffness would make it loose). A converged entry
+    is left as it is; the others iterate on.
+
     Returns (lam, x, y, converged) per batch entry.
     """
     eps = np.finfo(float).eps
-    scale = lambda lam: (np.abs(lam) ** 2 * np.linalg.norm(M, axis=(1, 2)) + np.abs(lam) * np.linalg.norm(D, axis=(1, 2))
-                         + np.linalg.norm(K, axis=(1, 2)))
+    if norms is None:
+        norms = np.linalg.norm(M, axis=(1, 2)), np.linalg.norm(D, axis=(1, 2)), np.linalg.norm(K, axis=(1, 2))
+    lam = np.array(lam, dtype=complex)
     x = x / np.linalg.norm(x, axis=1, keepdims=True)
     y = x.copy()
     ok = np.zeros(lam.size, bool)
+    act = np.arange(lam.size)  # entries still iterating (a converged one is left as it is)
     for _ in range(iterations):
-        P = lam[:, None, None] ** 2 * M + lam[:, None, None] * D + K
-        dP = 2 * lam[:, None, None] * M + D
+        Ma, Da, Ka, la = M[act], D[act], K[act], lam[act][:, None, None]
+        P = la ** 2 * Ma + la * Da + Ka
+        dP = 2 * la * Ma + Da
         try:
-            x = np.linalg.solve(P, np.einsum("bij,bj->bi", dP, x)[..., None])[..., 0]
-            y = np.linalg.solve(np.swapaxes(P, 1, 2), np.einsum("bji,bj->bi", dP, y)[..., None])[..., 0]
+            xa = np.linalg.solve(P, dP @ x[act][..., None])[..., 0]
+            ya = np.linalg.solve(np.swapaxes(P, 1, 2), np.swapaxes(dP, 1, 2) @ y[act][..., None])[..., 0]
         except np.linalg.LinAlgError:  # an exactly singular P(lam): lam is an eigenvalue to working precision
             break
-        x = x / np.linalg.norm(x, axis=1, keepdims=True)
-        y = y / np.linalg.norm(y, axis=1, keepdims=True)
-        a = np.einsum("bi,bij,bj->b", y, M, x)
-        b = np.einsum("bi,bij,bj->b", y, D, x)
-        c = np.einsum("bi,bij,bj->b", y, K, x)
+        xa = xa / np.linalg.norm(xa, axis=1, keepdims=True)
+        ya = ya / np.linalg.norm(ya, axis=1, keepdims=True)
+        yt, xc = ya[:, None, :], xa[..., None]
+        a = (yt @ (Ma @ xc))[:, 0, 0]
+        b = (yt @ (Da @ xc))[:, 0, 0]
+        c = (yt @ (Ka @ xc))[:, 0, 0]
         disc = np.sqrt(b * b - 4 * a * c)
         r1, r2 = (-b + disc) / (2 * a), (-b - disc) / (2 * a)
-        lam = np.where(np.abs(r1 - lam) <= np.abs(r2 - lam), r1, r2)
-        res = np.linalg.norm(np.einsum("bij,bj->bi", lam[:, None, None] ** 2 * M + lam[:, None, None] * D + K, x), axis=1)
-        ok = res <= 100 * eps * scale(lam)
-        if ok.all():
+        l0 = lam[act]
+        lnew = np.where(np.abs(r1 - l0) <= np.abs(r2 - l0), r1, r2)
+        lam[act], x[act], y[act] = lnew, xa, ya
+        ln = lnew[:, None, None]
+        res = np.linalg.norm(((ln ** 2 * Ma + ln * Da + Ka) @ xc)[..., 0], axis=1)
+        al = np.abs(lnew)
+        ok[act] = res <= 100 * eps * (al ** 2 * norms[0][act] + al * norms[1][act] + norms[2][act])
+        act = act[~ok[act]]
+        if not act.size:
             break
     return lam, x, y, ok & np.isfinite(lam)
 
@@ -112,6 +125,19 @@ def nearest_ritz(M, D, K, anchor):
     return lam[k], Z[:m, k] / np.linalg.norm(Z[:m, k]), scipy.linalg.svd(P.T)[2][-1].conj()
 
 
+def size_classes(sizes, ratio: float = 1.25):
+    """[(indices, m)]: the entries grouped by size, each group's sizes within *ratio* of its smallest, m its largest."""
+    sizes = np.asarray(sizes)
+    order = np.argsort(sizes, kind="stable")
+    out, start = [], 0
+    for k in range(1, order.size + 1):
+        if k == order.size or sizes[order[k]] > ratio * sizes[order[start]]:
+            idx = np.sort(order[start:k])
+            out.append((idx, int(sizes[idx].max())))
+            start = k
+    return out
+
+
 def solve_padded(Mb, Db, Kb, pad, anchors, starts_, order, *, iterations: int = 8, method: str = "rqi"):
     """Every mode's eigenvalue and reduced right and left vectors from its assembled block (*Mb*, *Db*, *Kb*: (n_modes, m, m)).
 
@@ -124,11 +150,17 @@ def solve_padded(Mb, Db, Kb, pad, anchors, starts_, order, *, iterations: int = 
         raise ValueError(f"solve_modes: method must be 'rqi' or 'eig' but found {method!r}")
     lam0, x0 = starts(anchors, starts_, order)
     big = (100.0 * np.nanmax(np.abs(anchors), initial=1.0)) ** 2
+    norms = tuple(np.linalg.norm(A, axis=(1, 2)) for A in (Mb, Db, Kb))  # of the blocks themselves, before padding
     i, j = np.nonzero(pad)
     Mb, Kb = Mb.astype(np.result_type(Mb, Kb, Db)), Kb.astype(np.result_type(Mb, Kb, Db))
     Mb[i, j, j], Kb[i, j, j] = 1.0, big
-    if method == "rqi":
-        lam, X, Y, ok = rqi(Mb, Db, Kb, lam0, x0, iterations)
+    if method == "rqi":  # in classes of similar block size, each cut to its largest (the padding is trailing)
+        lam, X, Y = lam0.copy(), np.zeros_like(x0), np.zeros_like(x0)
+        ok = np.zeros(lam0.size, bool)
+        for idx, m in size_classes((~pad).sum(axis=1)):
+            c = np.ix_(idx, np.arange(m), np.arange(m))
+            lam[idx], X[idx, :m], Y[idx, :m], ok[idx] = rqi(Mb[c], Db[c], Kb[c], lam0[idx], x0[idx, :m], iterations,
+                                                            tuple(nrm[idx] for nrm in norms))
     else:
         lam, X, Y, ok = lam0.copy(), x0.copy(), x0.copy(), np.zeros(lam0.size, bool)
     for k in np.flatnonzero(~ok):

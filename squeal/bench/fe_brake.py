@@ -34,25 +34,33 @@ from ..threads import limit
 __all__ = ["bench_fe_brake", "EXAMPLE", "PUBLISHED_UNSTABLE", "PUBLISHED_STABLE", "matches_to_4_digits"]
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "tu-berlin-m0.toml"
-#: BrakeSqueal0.1 notebook, exact solve at Omega = 4 pi (1/s, rad/s), as quoted in issue 16.
-PUBLISHED_UNSTABLE = (119.2 + 26258j, 74.83 + 17400j, 5.474 + 4932j, 0.5738 + 36380j, 9.59e-5 + 5131j)
-PUBLISHED_STABLE = (-0.04333 + 10095j, -1.122 + 1409j, -1.433 + 3521j, -1.834 + 3337j, -1.913 + 16339j,
-                    -2.367 + 4038j, -3.983 + 39192j, -6.571 + 22890j)
+#: BrakeSqueal0.1 notebook, exact solve at Omega = 4 pi (1/s, rad/s), as printed in issue 16 (real, imaginary part).
+PUBLISHED_UNSTABLE = (("119.2", "26258"), ("74.83", "17400"), ("5.474", "4932"), ("0.5738", "36380"), ("9.59e-5", "5131"))
+PUBLISHED_STABLE = (("-0.04333", "10095"), ("-1.122", "1409"), ("-1.433", "3521"), ("-1.834", "3337"), ("-1.913", "16339"),
+                    ("-2.367", "4038"), ("-3.983", "39192"), ("-6.571", "22890"))
 #: Omega values (rad/s) of the accuracy check: none is a snapshot of the reduction (checked).
 TEST_OMEGAS = tuple(np.pi * np.array([2.17, 3.3, 4.45, 5.9, 7.1, 7.83]))
 
 
-def _digits(x: float, published: float, digits: int) -> bool:
-    """x rounded like *published* (which has *digits* significant digits, or fewer trailing zeros) equals it."""
-    if published == 0:
-        return x == 0
-    unit = 10.0 ** (np.floor(np.log10(abs(published))) - (digits - 1))
-    return abs(x - published) <= 0.5 * unit * (1 + 1e-9)
+def _printed_digits(text: str) -> int:
+    """Significant digits of a printed number ("9.59e-5": 3, "26258": 5, "0.5738": 4)."""
+    mantissa = text.lower().split("e")[0].lstrip("+-").replace(".", "").lstrip("0")
+    return max(len(mantissa), 1)
 
 
-def matches_to_4_digits(found: complex, published: complex) -> bool:
-    """Real and imaginary part of *found* agree with *published* to its 4 significant digits."""
-    return _digits(found.real, published.real, 4) and _digits(found.imag, published.imag, 4)
+def _agrees(x: float, text: str, digits: int) -> bool:
+    """x rounded to min(digits, printed digits) significant digits equals the printed value."""
+    v = float(text)
+    d = min(digits, _printed_digits(text))
+    unit = 10.0 ** (np.floor(np.log10(abs(v))) - (d - 1))
+    return abs(x - v) <= 0.5 * unit * (1 + 1e-9)
+
+
+def matches_to_4_digits(found: complex, published: tuple[str, str]) -> bool:
+    """Real and imaginary part of *found* agree with the *published* texts to 4 significant digits
+    (or to the digits printed, where fewer: "9.59e-5" has 3; a value printed with more, e.g. "26258",
+    is compared at 4 digits as well... and to all of them: both must hold)."""
+    return all(_agrees(x, t, 4) and _agrees(x, t, _printed_digits(t)) for x, t in zip((found.real, found.imag), published))
 
 
 def bench_fe_brake(report) -> None:
@@ -76,15 +84,15 @@ def _run(report) -> None:
     ex = rb.sparse
     lam = ex.eigenvalues
     pub = PUBLISHED_UNSTABLE + PUBLISHED_STABLE
-    near = [lam[np.argmin(np.abs(lam - p))] for p in pub]
+    near = [lam[np.argmin(np.abs(lam - complex(float(a), float(b))))] for a, b in pub]
     ok4 = [matches_to_4_digits(f, p) for f, p in zip(near, pub)]
     unstable = lam[lam.real > 0]
     same_unstable = unstable.size == len(PUBLISHED_UNSTABLE) and all(
         any(matches_to_4_digits(u, p) for p in PUBLISHED_UNSTABLE) for u in unstable)
     report.record("fe_exact", {"eigenvalues": [[z.real, z.imag] for z in lam], "complete": ex.complete,
                                "seconds": ex.timings.total, "max_backward_error": float(ex.backward_errors.max())})
-    for p, f, ok in zip(pub, near, ok4):
-        report.line(f"    published {p.real:>10.4g} {p.imag:+.5g}i   found {f.real:>12.6g} {f.imag:+.7g}i  {'ok' if ok else 'DIFFERS'}")
+    for (a, b), f, ok in zip(pub, near, ok4):
+        report.line(f"    published {a:>9} + {b:>5}i   found {f.real:>12.6g} {f.imag:+.7g}i  {'ok' if ok else 'DIFFERS'}")
     report.target("published eigenvalues at Omega = 4 pi, every one to 4 significant digits", all(ok4),
                   f"{sum(ok4)}/{len(pub)} (exact region solve {ex.timings.total:.1f} s, {len(lam)} eigenvalues in the region, "
                   f"max backward error {ex.backward_errors.max():.1e}, coverage certified and passes agree: {ex.complete})")

@@ -481,6 +481,7 @@ def reduce_parametric(system: ParametricSystem, region: Region, ranges: Mapping[
     snapshots: list[dict] = []
     steps = []
     red = None
+    joins: list[tuple[int, int]] = []  # modes that rotate into each other share a block
     batch = _initial(rng)
     lam_max = 0.0
     while True:
@@ -490,11 +491,11 @@ def reduce_parametric(system: ParametricSystem, region: Region, ranges: Mapping[
         for values, p, (lam, X) in zip(batch, points, solved):
             say(f"snapshot {len(snapshots) + 1} at " + ", ".join(f"{k} = {v:.6g}" for k, v in values.items())
                 + f": {lam.size} eigenvalues")
-            _assign(modes, lam, X, len(snapshots), min_mac, _predicted(red, p) if red is not None else {})
+            _assign(modes, lam, X, len(snapshots), min_mac, _predicted(red, p) if red is not None else {}, red, joins)
             snapshots.append(dict(values))
             inside = lam[region.contains(lam)]
             lam_max = max(lam_max, float(np.abs(inside).max(initial=0.0)))
-            red = _assemble(system, region, rng, base, modes, snapshots, cluster_rtol, basis_rtol)
+            red = _assemble(system, region, rng, base, modes, snapshots, cluster_rtol, basis_rtol, joins)
         t_snap = time.perf_counter() - t
         t = time.perf_counter()
         scores, e_max, b_max = [], 0.0, 0.0
@@ -542,28 +543,67 @@ def _predicted(red: ParametricReduction, point: OperatingPoint) -> dict:
     return out
 
 
-def _assign(modes, lam, X, s_index, min_mac, predicted):
-    """Append each snapshot pair to its mode, matched by shape: one-to-one, the largest total MAC with the
-    mode's eigenvector predicted by the current reduction at this point (else its latest snapshot vector), at
-    least *min_mac*; the rest start new modes."""
+def _assign(modes, lam, X, s_index, min_mac, predicted, red, joins):
+    """Append each snapshot pair to its mode.
+
+    First by shape: one-to-one, the largest total MAC with the mode's eigenvector predicted by the
+    current reduction at this point (else its latest snapshot vector), at least *min_mac*. A pair
+    left over that lies in the span of a block (captured fraction ``|V_b^T x|^2 / |x|^2`` at least
+    *min_mac*) goes to a mode of that block without a pair at this snapshot; one that lies in the
+    span of two blocks together (a pair of modes rotating into each other) joins them (*joins*,
+    one block from then on) and goes to a free mode of either. The rest start new modes.
+    """
     rows = cols = ()
+    G = None
     if modes:
         last = np.column_stack([predicted.get(k, m["vectors"][-1]) for k, m in enumerate(modes)])
         G = np.abs(X.conj().T @ last) ** 2 / np.outer(np.sum(np.abs(X) ** 2, axis=0), np.sum(np.abs(last) ** 2, axis=0))
         rows, cols = scipy.optimize.linear_sum_assignment(-G)
-    taken = set()
+    taken, used = set(), set()
     for r, c in zip(rows, cols):
         if G[r, c] >= min_mac:
             modes[c]["vectors"].append(X[:, r])
             modes[c]["eigs"][s_index] = lam[r]
             taken.add(r)
+            used.add(c)
+    left = [r for r in range(lam.size) if r not in taken]
+    if red is not None and left:
+        blocks = red.blocks
+        for r in left:
+            x = X[:, r]
+            cap = np.array([(np.linalg.norm(b.basis.T @ x.real) ** 2 + np.linalg.norm(b.basis.T @ x.imag) ** 2)
+                            / np.linalg.norm(x) ** 2 for b in blocks])
+            order = np.argsort(-cap)
+            first = order[0]
+            group = None
+            if cap[first] >= min_mac:
+                group = list(blocks[first].modes)
+            elif len(order) > 1 and cap[first] + cap[order[1]] >= min_mac:
+                group = list(blocks[first].modes) + list(blocks[order[1]].modes)
+                joins.append((blocks[first].modes[0], blocks[order[1]].modes[0]))
+            free = [k for k in (group or []) if k not in used]
+            if free:
+                k = min(free, key=lambda k: abs(lam[r] - predicted_eig(modes[k], s_index)))
+                modes[k]["vectors"].append(x)
+                modes[k]["eigs"][s_index] = lam[r]
+                used.add(k)
+                taken.add(r)
+            elif group:
+                modes.append({"vectors": [x], "eigs": {s_index: lam[r]}})
+                joins.append((group[0], len(modes) - 1))
+                taken.add(r)
     for r in range(lam.size):
         if r not in taken:
             modes.append({"vectors": [X[:, r]], "eigs": {s_index: lam[r]}})
 
 
-def _assemble(system, region, rng, base, modes, snapshots, cluster_rtol, basis_rtol) -> ParametricReduction:
-    groups = _clusters(modes, len(snapshots), cluster_rtol)
+def predicted_eig(mode: dict, s_index: int) -> complex:
+    """The mode's eigenvalue at its latest snapshot (a guess of where it is now)."""
+    return list(mode["eigs"].values())[-1]
+
+
+def _assemble(system, region, rng, base, modes, snapshots, cluster_rtol, basis_rtol, joins=()) -> ParametricReduction:
+    groups = _clusters(modes, len(snapshots), cluster_rtol, joins)
     blocks = []
     for members in groups:
         V = _orth([v for k in members for v in modes[k]["vectors"]], basis_rtol)
@@ -578,8 +618,8 @@ def _assemble(system, region, rng, base, modes, snapshots, cluster_rtol, basis_r
     return ParametricReduction(system, region, rng, base, tuple(blocks), tuple(snapshots))
 
 
-def _clusters(modes, n_snap, rtol) -> list[list[int]]:
-    """Modes whose eigenvalues come within *rtol* (relative) at a common snapshot, joined (union-find)."""
+def _clusters(modes, n_snap, rtol, joins=()) -> list[list[int]]:
+    """Modes whose eigenvalues come within *rtol* (relative) at a common snapshot, and the pairs *joins*, joined (union-find)."""
     parent = list(range(len(modes)))
 
     def find(i):
@@ -594,6 +634,8 @@ def _clusters(modes, n_snap, rtol) -> list[list[int]]:
             for (i, a), (j, b) in itertools.combinations(present, 2):
                 if abs(a - b) <= rtol * max(abs(a), abs(b)):
                     parent[find(i)] = find(j)
+    for i, j in joins:
+        parent[find(i)] = find(j)
     groups = {}
     for k in range(len(modes)):
         groups.setdefault(find(k), []).append(k)
