@@ -41,11 +41,26 @@ def test_readme_python_block_runs(line, code, tmp_path, monkeypatch):
 
 @pytest.mark.parametrize("line, text", _blocks("toml"), ids=lambda v: str(v) if isinstance(v, int) else "")
 def test_readme_toml_block_is_a_valid_configuration(line, text, tmp_path):
-    from squeal.model.config import load_config
+    import tomllib
+
+    from squeal.model.config import load_config, validate
+    from squeal.model.fe_brake import KEYS, PARAMETER_KEYS, TERM_KEYS
+    from squeal.model.fe_config import FE_SCHEMA
 
     path = tmp_path / f"readme_{line}.toml"
     path.write_text(text, encoding="utf-8")
-    load_config(path)  # refuses unknown keys and values out of range
+    if "[fe_brake" not in text:
+        load_config(path)  # refuses unknown keys and values out of range
+        return
+    # an FE brake's block names matrix files that are not here: its keys are checked, the rest validated
+    raw = tomllib.loads(text)
+    fe = raw.pop("fe_brake")
+    assert set(fe) <= set(KEYS), set(fe) - set(KEYS)
+    for p in fe.get("parameters", {}).values():
+        assert set(p) <= set(PARAMETER_KEYS), set(p) - set(PARAMETER_KEYS)
+    for t in fe.get("terms", []):
+        assert set(t) <= set(TERM_KEYS) and "matrix" in t and "file" in t, t
+    validate(raw, str(path), FE_SCHEMA)
 
 
 def _squeal_commands() -> list[tuple[int, list[str]]]:

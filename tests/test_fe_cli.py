@@ -162,3 +162,10 @@ def test_propensity_falls_back_to_exact_solves_when_the_reduction_falls_short(br
         if "index" in r:
             dense = _dense(brake_toml, 3.0, r["inputs"]["friction_scale"])
             assert abs(r["max_sigma_per_s"] - dense.real.max()) <= 1e-9 * np.abs(dense).max()
+
+
+@pytest.mark.parametrize("argv", [["tune"], ["discs"]])
+def test_commands_of_the_paper_model_refuse_an_fe_brake(brake_toml, argv, capsys):
+    assert main([*argv, str(brake_toml)]) == 2
+    err = capsys.readouterr().err
+    assert "imported FE brake" in err and err.count("\n") == 1

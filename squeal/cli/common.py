@@ -66,18 +66,27 @@ def add_threads_option(subparsers) -> None:
                 add_threads_option(action)
 
 
-def load(args):
-    """The configuration named by ``args.config`` (None: the built-in default), loaded and checked."""
+def load(args, fe: str | None = None):
+    """The configuration named by ``args.config`` (None: the built-in default), loaded and checked.
+
+    *fe*: the command's name when it cannot run on an imported FE brake (refused with the reason).
+    """
+    from ..errors import ConfigError
     from ..model.fe_config import load_any_config
 
-    return load_any_config(getattr(args, "config", None))
+    cfg = load_any_config(getattr(args, "config", None))
+    if fe and "fe_brake" in cfg:
+        raise ConfigError(f"{cfg['_path']}: squeal {fe} needs the paper's moving-load model (disc modes coupled to a "
+                          "stationary model); this file is an imported FE brake ([fe_brake]): use analyze, sweep, "
+                          "verify, propensity or fmu build")
+    return cfg
 
 
-def load_case(args):
-    """The :class:`~squeal.model.case.Case` of the configuration named by ``args.config``."""
+def load_case(args, fe: str | None = None):
+    """The :class:`~squeal.model.case.Case` of the configuration named by ``args.config`` (*fe*: as :func:`load`)."""
     from ..model.case import Case
 
-    return Case.from_config(load(args))
+    return Case.from_config(load(args, fe))
 
 
 def progress_lines(quiet: bool):

@@ -37,7 +37,7 @@ def run(args) -> int:
     if args.folds is not None and not 2 <= args.folds <= max(n, 2):
         raise ParameterError(f"--folds must be in [2, {max(n, 2)}] (at most one fold per row of "
                              f"{args.measurements}) but found {args.folds}")
-    base = GapModel.from_config(load(args))
+    base = GapModel.from_config(load(args, fe="diagnose"))
     bar = Progress(1, "diagnosis")
     result = diagnose(meas, base, folds=folds, seed=args.seed, progress=bar)
     bar.close()

@@ -27,7 +27,7 @@ def run(args) -> int:
     from ..io import OutputSet, check_output, write_json
 
     variants = variants_named(args.variants) if args.variants else DEFAULT_VARIANTS
-    cfg = load(args)
+    cfg = load(args, fe="discs")
     outdir = Path(args.out)
     json_path = Path(args.json) if args.json else outdir / "discs.json"
     check_output(json_path, "--json" if args.json else "--out")

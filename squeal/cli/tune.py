@@ -31,7 +31,7 @@ def run(args) -> int:
     from ..io import OutputSet, atomic_write, check_output, write_json
     from ..progress import Progress
 
-    case = load_case(args)
+    case = load_case(args, fe="tune")
     if not 1 <= args.samples <= MAX_SAMPLES:
         raise ParameterError(f"--samples must be in [1, {MAX_SAMPLES}] but found {args.samples}")
     if not math.isfinite(args.shift):
