@@ -408,8 +408,8 @@ def reduce_parametric(system: ParametricSystem, region: Region, ranges: Mapping[
                       base: OperatingPoint | None = None, snapshot: Callable = region_snapshot,
                       eigenvalue_rtol: float = 1e-9, backward_tol: float = 1e-10, margin: float = 0.05,
                       n_train: int = 33, max_snapshots: int = 16, min_mac: float = 0.5, cluster_rtol: float = 0.0,
-                      basis_rtol: float = 1e-12, mapper=None, per_step: int = 1,
-                      progress=None) -> ParametricReduction:
+                      basis_rtol: float = 1e-12, mapper=None, per_step: int = 1, min_full: int = 5,
+                      refine_modes: int = 4, progress=None) -> ParametricReduction:
     """Build the mode-wise reduced model of *system* over *ranges* (module docstring).
 
     Parameters
@@ -434,6 +434,7 @@ def reduce_parametric(system: ParametricSystem, region: Region, ranges: Mapping[
     n_train : int
         Training points per parameter (one parameter), about their total otherwise.
     max_snapshots : int
+        Region solves at most (and at most 4 x as many partial snapshots of refined modes).
     min_mac : float
         Smallest modal assurance criterion |x_a^H x_b|^2 / (|x_a|^2 |x_b|^2) between a snapshot
         eigenvector and the latest one of the mode it is assigned to.
@@ -446,6 +447,11 @@ def reduce_parametric(system: ParametricSystem, region: Region, ranges: Mapping[
         after the other); e.g. a process pool, with *per_step* > 1.
     per_step : int
         Snapshots added per greedy step: the worst training points, no two neighbours.
+    min_full, refine_modes : int
+        After *min_full* region solves, a step where at most *refine_modes* modes are above the
+        tolerances refines just those: each mode's exact pair at its worst training point by
+        inverse iteration from the reduction's pair (:func:`refine`; one sparse LU), instead of a
+        region solve of every mode.
     progress : callable, optional
         ``progress(message)`` per step.
 
@@ -484,11 +490,13 @@ def reduce_parametric(system: ParametricSystem, region: Region, ranges: Mapping[
     joins: list[tuple[int, int]] = []  # modes that rotate into each other share a block
     batch = _initial(rng)
     lam_max = 0.0
+    full: list[dict] = []  # the snapshots with a region solve (the others refine some modes only)
     while True:
         t = time.perf_counter()
         points = [_point(system, base, rng, v) for v in batch]
-        solved = run(snapshot, [(*system.matrices(p), wide) for p in points])
+        solved = run(snapshot, [(*system.matrices(p), wide) for p in points]) if batch else []
         for values, p, (lam, X) in zip(batch, points, solved):
+            full.append(dict(values))
             say(f"snapshot {len(snapshots) + 1} at " + ", ".join(f"{k} = {v:.6g}" for k, v in values.items())
                 + f": {lam.size} eigenvalues")
             _assign(modes, lam, X, len(snapshots), min_mac, _predicted(red, p) if red is not None else {}, red, joins)
@@ -498,24 +506,49 @@ def reduce_parametric(system: ParametricSystem, region: Region, ranges: Mapping[
             red = _assemble(system, region, rng, base, modes, snapshots, cluster_rtol, basis_rtol, joins)
         t_snap = time.perf_counter() - t
         t = time.perf_counter()
-        scores, e_max, b_max = [], 0.0, 0.0
+        scores, failing, e_max, b_max = [], {}, 0.0, 0.0
         for tv in training:
-            if any(all(abs(tv[k] - s[k]) <= 1e-12 * (hi - lo) for k, lo, hi in rng) for s in snapshots):
+            if any(all(abs(tv[k] - s[k]) <= 1e-12 * (hi - lo) for k, lo, hi in rng) for s in full):
                 continue
-            err = red.errors(_point(system, base, rng, tv), everything=False)
-            e = float(np.max(err.eigenvalue_errors, initial=0.0)) / (lam_max or 1.0)
-            b = float(np.max(err.backward_errors, initial=0.0))
-            e_max, b_max = max(e_max, e), max(b_max, b)
-            scores.append((max(e / eigenvalue_rtol, b / backward_tol), tv))
+            ks, err = _mode_errors(red, _point(system, base, rng, tv))
+            e = err.eigenvalue_errors / (lam_max or 1.0)
+            b = err.backward_errors
+            e_max, b_max = max(e_max, float(np.max(e, initial=0.0))), max(b_max, float(np.max(b, initial=0.0)))
+            score = np.maximum(e / eigenvalue_rtol, b / backward_tol)
+            scores.append((float(np.max(score, initial=0.0)), tv))
+            for k, sc in zip(ks, score):
+                if sc > 1.0 and sc > failing.get(k, (0.0, None))[0]:
+                    failing[k] = (float(sc), tv)
         t_est = time.perf_counter() - t
         steps.append(ReductionStep(tuple(dict(v) for v in batch), len(modes), e_max, b_max, t_snap, t_est))
         say(f"estimate over {len(scores)} training points: eigenvalue error {e_max:.2e} (relative), "
-            f"backward error {b_max:.2e}; {len(modes)} modes, {red.size} basis columns")
+            f"backward error {b_max:.2e}; {len(modes)} modes, {red.size} basis columns"
+            + (f"; {len(failing)} modes above the tolerances" if failing else ""))
         worst = [sv for sv in sorted(scores, key=lambda x: -x[0]) if sv[0] > 1.0]
         converged = not worst
-        if converged or len(snapshots) >= max_snapshots:
+        if converged or len(full) >= max_snapshots or len(snapshots) - len(full) >= 4 * max_snapshots:
             break
-        batch = _spread([tv for _, tv in worst], rng, min(per_step, max_snapshots - len(snapshots)), n_train)
+        if len(full) >= min_full and len(failing) <= refine_modes:
+            # few modes left: their exact pairs at their worst points by inverse iteration (one sparse LU each)
+            t = time.perf_counter()
+            by_point = {}
+            for k, (_, tv) in failing.items():
+                by_point.setdefault(tuple(sorted(tv.items())), []).append(k)
+            for key, ks in by_point.items():
+                tv = dict(key)
+                p = _point(system, base, rng, tv)
+                pred = _predicted(red, p, eigenvalues=True)
+                s_index = len(snapshots)
+                snapshots.append(tv)
+                for k in ks:
+                    lam_k, x_k = refine(system, p, *pred[k])
+                    modes[k]["vectors"].append(x_k)
+                    modes[k]["eigs"][s_index] = lam_k
+                say(f"refined {len(ks)} mode(s) at " + ", ".join(f"{n} = {v:.6g}" for n, v in tv.items()))
+            red = _assemble(system, region, rng, base, modes, snapshots, cluster_rtol, basis_rtol, joins)
+            batch = []
+            continue
+        batch = _spread([tv for _, tv in worst], rng, min(per_step, max_snapshots - len(full)), n_train)
     margin_ok = _margin_ok(modes, snapshots, rng, region, wide)
     return ParametricReduction(system, region, rng, base, red.blocks, tuple(snapshots), tuple(steps), converged,
                                margin_ok, time.perf_counter() - t0)
@@ -533,14 +566,50 @@ def _spread(candidates: list[dict], rng, count: int, n_train: int) -> list[dict]
     return out
 
 
-def _predicted(red: ParametricReduction, point: OperatingPoint) -> dict:
-    """{mode number: lifted eigenvector} of the current reduction at *point* (the shapes new snapshots are matched to)."""
-    _, Xr, _ = red.solve_modes(point)
+def _predicted(red: ParametricReduction, point: OperatingPoint, eigenvalues: bool = False) -> dict:
+    """{mode number: lifted eigenvector} of the current reduction at *point* (the shapes new snapshots are
+    matched to); with *eigenvalues*, {mode number: (eigenvalue, lifted eigenvector)}."""
+    lam, Xr, _ = red.solve_modes(point)
     out = {}
     for i, (b, c) in enumerate(red._pack["owner"]):
         blk = red.blocks[b]
-        out[blk.modes[c]] = blk.basis @ Xr[i, : blk.size]
+        x = blk.basis @ Xr[i, : blk.size]
+        out[blk.modes[c]] = (lam[i], x) if eigenvalues else x
     return out
+
+
+def _mode_errors(red: ParametricReduction, point: OperatingPoint):
+    """(mode numbers, PairErrors) of the modes in the region at *point*: lifted pairs against the full model."""
+    lam, Xr, Yr = red.solve_modes(point)
+    keep = np.flatnonzero(red.region.contains(lam))
+    owner = red._pack["owner"]
+    X = np.column_stack([red.blocks[owner[i][0]].basis @ Xr[i, : red.blocks[owner[i][0]].size] for i in keep]) \
+        if keep.size else np.zeros((red.n, 0), complex)
+    Y = np.column_stack([red.blocks[owner[i][0]].basis @ Yr[i, : red.blocks[owner[i][0]].size] for i in keep]) \
+        if keep.size else np.zeros((red.n, 0), complex)
+    modes = [red.blocks[owner[i][0]].modes[owner[i][1]] for i in keep]
+    return modes, pair_errors(red.system, point, lam[keep], X, Y)
+
+
+def refine(system: ParametricSystem, point: OperatingPoint, lam: complex, x: np.ndarray, *, steps: int = 3):
+    """An eigenpair of the full *system* at *point* near (lam, x): inverse iteration with one sparse LU of
+    P(lam) (``x <- P(lam)^-1 P'(lam) x``), the eigenvalue the root of ``x^H P(mu) x = 0`` nearest lam.
+
+    From a pair of the reduction (backward error eta) one step gains the factor |lam - lambda| /
+    |lambda' - lambda| of the nearest other eigenvalue lambda'; *steps* = 3 reaches rounding."""
+    from .region import splu_factor
+
+    M, D, K = _abs_qep(system, point)
+    solve = splu_factor(sps.csc_matrix(lam * lam * M + lam * D + K, dtype=complex))
+    x = x / np.linalg.norm(x)
+    mu = lam
+    for _ in range(steps):
+        x = solve((2 * mu * M + D) @ x)
+        x = x / np.linalg.norm(x)
+        a, b, c = np.vdot(x, M @ x), np.vdot(x, D @ x), np.vdot(x, K @ x)
+        r = np.roots([a, b, c])
+        mu = r[np.argmin(np.abs(r - lam))]
+    return complex(mu), x
 
 
 def _assign(modes, lam, X, s_index, min_mac, predicted, red, joins):
