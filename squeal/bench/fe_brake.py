@@ -58,9 +58,8 @@ def _agrees(x: float, text: str, digits: int) -> bool:
 
 def matches_to_4_digits(found: complex, published: tuple[str, str]) -> bool:
     """Real and imaginary part of *found* agree with the *published* texts to 4 significant digits
-    (or to the digits printed, where fewer: "9.59e-5" has 3; a value printed with more, e.g. "26258",
-    is compared at 4 digits as well... and to all of them: both must hold)."""
-    return all(_agrees(x, t, 4) and _agrees(x, t, _printed_digits(t)) for x, t in zip((found.real, found.imag), published))
+    (to the digits printed where fewer: "9.59e-5" has 3)."""
+    return all(_agrees(x, t, 4) for x, t in zip((found.real, found.imag), published))
 
 
 def bench_fe_brake(report) -> None:

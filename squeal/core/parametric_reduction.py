@@ -33,7 +33,11 @@ Greedy choice of the snapshots by an error estimate
     with ``w = V_b z`` the lifted left vector (``P_b(lambda)^T z = 0``). The next snapshot is the
     training point of the largest error relative to the tolerances, until every estimate is within
     them (``eigenvalue_rtol`` relative to the largest |lambda| in the region, ``backward_tol``) or
-    ``max_snapshots`` is reached (:attr:`ParametricReduction.converged` False).
+    ``max_snapshots`` is reached (:attr:`ParametricReduction.converged` False). Once only a few
+    modes are above the tolerances (``refine_modes``, after ``min_full`` region solves), a step
+    refines just those: each one's exact pair at its worst training point by inverse iteration
+    with one sparse LU of P at the reduction's eigenvalue (:func:`refine`; the reduction's pair is
+    already close, so three steps reach rounding), added to its basis as a partial snapshot.
 
 What the estimate cannot see: a mode that is outside the widened region at every snapshot but
 inside the region somewhere between them. The margin is checked against the largest motion of a
@@ -409,7 +413,7 @@ def reduce_parametric(system: ParametricSystem, region: Region, ranges: Mapping[
                       eigenvalue_rtol: float = 1e-9, backward_tol: float = 1e-10, margin: float = 0.05,
                       n_train: int = 33, max_snapshots: int = 16, min_mac: float = 0.5, cluster_rtol: float = 0.0,
                       basis_rtol: float = 1e-12, mapper=None, per_step: int = 1, min_full: int = 5,
-                      refine_modes: int = 4, progress=None) -> ParametricReduction:
+                      refine_modes: int = 8, progress=None) -> ParametricReduction:
     """Build the mode-wise reduced model of *system* over *ranges* (module docstring).
 
     Parameters
