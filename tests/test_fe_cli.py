@@ -169,3 +169,15 @@ def test_commands_of_the_paper_model_refuse_an_fe_brake(brake_toml, argv, capsys
     assert main([*argv, str(brake_toml)]) == 2
     err = capsys.readouterr().err
     assert "imported FE brake" in err and err.count("\n") == 1
+
+
+def test_propensity_on_two_processes_equals_one(brake_toml, tmp_path, capsys):
+    """The reduced model travels to spawned worker processes (pickled) and gives the same samples."""
+    rows = {}
+    for workers in (1, 2):
+        out = tmp_path / f"p{workers}.jsonl"
+        assert main(["propensity", str(brake_toml), "--samples", "8", "--workers", str(workers), "--out", str(out),
+                     "--quiet"]) == 0
+        rows[workers] = sorted((r["index"], r["max_sigma_per_s"]) for r in map(json.loads, out.read_text().splitlines())
+                               if "index" in r)
+    assert rows[1] == rows[2]  # the same code on the same arrays in each process: equal to the bit
