@@ -15,7 +15,7 @@ import numpy as np
 from squeal.affine import AffineOperator, Parameter
 from squeal.core.eigen import spectrum
 from squeal.core.parametric import FRICTION, ParametricSystem
-from squeal.core.parametric_reduction import ParametricReduction
+from squeal.core.mode_basis import ParametricReduction
 from squeal.core.ranking import rank_modes
 from squeal.errors import ParameterError
 

@@ -54,7 +54,7 @@ from squeal.model.config import SCHEMA as _SCHEMA
 from squeal.errors import ParameterError, SquealError
 from squeal.core.coupling import DISC_DAMPING, STATIONARY_DAMPING
 from squeal.core.parametric import MU, OMEGA, ParametricSystem, finite_range
-from squeal.core.parametric_reduction import ParametricReduction
+from squeal.core.mode_basis import ParametricReduction
 from squeal import expression as _expression
 from squeal import mode_solve as _mode_solve
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from squeal.core.parametric import ParametricSystem
-from squeal.core.parametric_reduction import ParametricReduction
+from squeal.core.mode_basis import ParametricReduction
 from squeal.errors import ParameterError
 from squeal.expression import Expression, ExpressionError
 

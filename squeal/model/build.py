@@ -23,7 +23,8 @@ from ..core.eigen import Spectrum, solve_standard, spectrum
 from ..errors import ConfigError, ParameterError, nearest
 from ..core.participation import EnergyPartition, ModeParticipation
 from ..core.subspace import ProjectedSystem, project_modes
-from ..core.parametric_reduction import ParametricReduction, pair_errors, reduce_parametric
+from ..core.mode_basis import ParametricReduction, pair_errors
+from ..core.parametric_reduction import reduce_parametric
 from ..core.region import Region, RegionSolve, solve_region
 from .fe_brake import FEBrake
 from pathlib import Path
