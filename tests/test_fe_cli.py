@@ -181,3 +181,15 @@ def test_propensity_on_two_processes_equals_one(brake_toml, tmp_path, capsys):
         rows[workers] = sorted((r["index"], r["max_sigma_per_s"]) for r in map(json.loads, out.read_text().splitlines())
                                if "index" in r)
     assert rows[1] == rows[2]  # the same code on the same arrays in each process: equal to the bit
+
+
+def test_full_sweep_is_the_exact_solve(brake_toml, tmp_path):
+    assert main(["sweep", str(brake_toml), "--param", "friction_scale", "--values", "0.8,1.2", "--full", "--out",
+                 str(tmp_path), "--quiet"]) == 0
+    sw = json.loads((tmp_path / "sweep_friction_scale.json").read_text())
+    for k, scale in enumerate(sw["values"]):
+        lam = np.array([t["sigma_per_s"][k] + 2j * np.pi * t["frequency_hz"][k] for t in sw["tracks"]
+                        if t["frequency_hz"][k] is not None and np.isfinite(t["frequency_hz"][k])])
+        dense = _dense(brake_toml, 3.0, scale)  # Omega: the nominal point (last disc speed)
+        assert lam.size == dense.size
+        assert max(np.min(np.abs(lam - z)) / abs(z) for z in dense) < 1e-9
