@@ -33,7 +33,10 @@ from ..threads import limit
 
 __all__ = ["bench_fe_brake", "EXAMPLE", "PUBLISHED_UNSTABLE", "PUBLISHED_STABLE", "matches_to_4_digits"]
 
-EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "tu-berlin-m0.toml"
+#: The example in the clone this module runs from (editable install), else in the working directory (a clone).
+EXAMPLE = next((p for p in (Path(__file__).resolve().parents[2] / "examples" / "tu-berlin-m0.toml",
+                            Path.cwd() / "examples" / "tu-berlin-m0.toml") if p.is_file()),
+               Path.cwd() / "examples" / "tu-berlin-m0.toml")
 #: BrakeSqueal0.1 notebook, exact solve at Omega = 4 pi (1/s, rad/s), as printed in issue 16 (real, imaginary part).
 PUBLISHED_UNSTABLE = (("119.2", "26258"), ("74.83", "17400"), ("5.474", "4932"), ("0.5738", "36380"), ("9.59e-5", "5131"))
 PUBLISHED_STABLE = (("-0.04333", "10095"), ("-1.122", "1409"), ("-1.433", "3521"), ("-1.834", "3337"), ("-1.913", "16339"),
@@ -64,7 +67,7 @@ def matches_to_4_digits(found: complex, published: tuple[str, str]) -> bool:
 
 def bench_fe_brake(report) -> None:
     if not EXAMPLE.is_file():
-        report.target("TU Berlin M0 example found", False, f"{EXAMPLE} missing: run squeal bench from a clone")
+        report.target("TU Berlin M0 example found", False, f"{EXAMPLE} missing: run squeal bench fe-brake in a clone's folder")
         return
     with limit(1):  # one BLAS thread: SuperLU and the small dense solves do not gain from more, and a
         _run(report)  # loaded machine with several threads makes the sparse LU many times slower
