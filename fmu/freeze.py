@@ -99,7 +99,7 @@ def freeze_reduction(reduction: ParametricReduction) -> dict[str, np.ndarray]:
             _check_text(c, probes, f"{name} term {i}")
         out[name] = np.ascontiguousarray(pack[name])
         out[f"{name}_coefficient"] = np.array([c.text for c in op.coefficients], dtype=str)
-    for key in ("pad", "anchors", "starts"):
+    for key in ("pad", "anchors", "starts", "full"):
         out[key] = np.ascontiguousarray(pack[key])
     for key in ("M", "C", "K", "starts"):
         if not np.all(np.isfinite(out[key])):

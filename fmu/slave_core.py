@@ -494,7 +494,8 @@ class ReducedBrakeModel(BrakeModel):
     the library's kernel :func:`squeal.mode_solve.solve_modes`, shipped as ``spec["mode_solve_module"]``;
     the outputs are those of the eigenvalues in the reduction's region (``region``: sigma_lo,
     sigma_hi, omega_lo, omega_hi), as ``ParametricReduction.solve`` returns them, in the band.
-    A mode whose eigenvalue is not finite fails the point (EIGEN_SOLVE_FAILED); no rounding
+    A mode absent at the point (not found at the nearest region-solve snapshot: :func:`squeal.mode_solve.present`) is
+    not solved; a present mode whose eigenvalue is not finite fails the point (EIGEN_SOLVE_FAILED); no rounding
     estimate is made (the blocks are small and the reduction's accuracy is that of its build).
     """
 
@@ -502,7 +503,7 @@ class ReducedBrakeModel(BrakeModel):
         self.kernel = importlib.import_module(spec["mode_solve_module"])
         parse = importlib.import_module(spec["expression_module"]).Expression
         with np.load(os.path.join(here, "reduction.npz")) as data:
-            self.pack = {key: data[key] for key in ("M", "C", "K", "pad", "anchors", "starts")}
+            self.pack = {key: data[key] for key in ("M", "C", "K", "pad", "anchors", "starts", "full")}
             self.coefficients = {key: [parse(str(t)) for t in data[f"{key}_coefficient"]] for key in ("M", "C", "K")}
             self.varied = [str(x) for x in data["names"]]
             self.lower, self.upper = data["lower"], data["upper"]
@@ -518,7 +519,9 @@ class ReducedBrakeModel(BrakeModel):
         values = {**self.base, **{name: self.values[key] for name, key in self.parameters.items()}}
         weights = {key: [c(values) for c in cs] for key, cs in self.coefficients.items()}
         x = self.kernel.unit_coordinates([values[name] for name in self.varied], self.lower, self.upper)
-        lam, _, _ = self.kernel.solve_modes(self.pack, weights, self.kernel.snapshot_order(self.snapshot_coordinates, x))
+        lam, _, _, here = self.kernel.solve_modes(self.pack, weights,
+                                                  self.kernel.snapshot_order(self.snapshot_coordinates, x))
+        lam = lam[here]  # the modes absent at this point (outside the region, kernel.present) are not solved
         if not np.all(np.isfinite(lam)):
             raise FloatingPointError(f"{int(np.sum(~np.isfinite(lam)))} of the {lam.size} modes have no finite eigenvalue")
         lam = lam[self.kernel.in_region(lam, *self.region)]

@@ -24,8 +24,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
-__all__ = ["combine", "in_region", "nearest_ritz", "rqi", "size_classes", "snapshot_order", "solve_modes", "solve_padded",
-           "starts", "unit_coordinates"]
+__all__ = ["combine", "in_region", "nearest_ritz", "present", "rqi", "size_classes", "snapshot_order", "solve_modes",
+           "solve_padded", "starts", "unit_coordinates"]
 
 
 def unit_coordinates(values, lower, upper) -> np.ndarray:
@@ -138,6 +138,15 @@ def size_classes(sizes, ratio: float = 1.25):
     return out
 
 
+def present(anchors: np.ndarray, order: np.ndarray, full=None) -> np.ndarray:
+    """Per mode: found at the nearest snapshot with a region solve (*full*: per snapshot, default all).
+
+    A mode absent there lay outside the snapshots' widened region at the snapshot nearest the
+    point; it is taken as outside the region at the point too (the margin is for that)."""
+    first = order[0] if full is None else next((s for s in order if full[s]), order[0])
+    return ~np.isnan(anchors[:, first])
+
+
 def solve_padded(Mb, Db, Kb, pad, anchors, starts_, order, *, iterations: int = 8, method: str = "rqi"):
     """Every mode's eigenvalue and reduced right and left vectors from its assembled block (*Mb*, *Db*, *Kb*: (n_modes, m, m)).
 
@@ -169,9 +178,17 @@ def solve_padded(Mb, Db, Kb, pad, anchors, starts_, order, *, iterations: int = 
 
 
 def solve_modes(pack, weights, order, *, iterations: int = 8, method: str = "rqi"):
-    """(eigenvalues (n_modes,), X (n_modes, m), Y (n_modes, m)) of every mode of *pack* (module docstring)
-    at the point where the terms weigh *weights* = {"M": [...], "C": [...], "K": [...]}, started from
-    the snapshots in *order* (:func:`snapshot_order`). ``Y[i] @ P_i(lambda_i) ~ 0``: left vectors."""
-    Mb, Db, Kb = (combine(weights[key], pack[key]) for key in ("M", "C", "K"))
-    return solve_padded(Mb, Db, Kb, pack["pad"], pack["anchors"], pack["starts"], order, iterations=iterations,
-                        method=method)
+    """(eigenvalues (n_modes,), X (n_modes, m), Y (n_modes, m), present (n_modes,)) of the modes of *pack*
+    (module docstring) at the point where the terms weigh *weights* = {"M": [...], "C": [...], "K": [...]},
+    started from the snapshots in *order* (:func:`snapshot_order`). ``Y[i] @ P_i(lambda_i) ~ 0``: left
+    vectors. A mode not :func:`present` there is not solved: its eigenvalue is NaN, its vectors 0."""
+    here = present(pack["anchors"], order, pack.get("full"))
+    n, m = pack["pad"].shape
+    lam = np.full(n, np.nan, complex)
+    X, Y = np.zeros((n, m), complex), np.zeros((n, m), complex)
+    idx = np.flatnonzero(here)
+    if idx.size:
+        Mb, Db, Kb = (combine(weights[key], pack[key][:, idx]) for key in ("M", "C", "K"))
+        lam[idx], X[idx], Y[idx] = solve_padded(Mb, Db, Kb, pack["pad"][idx], pack["anchors"][idx], pack["starts"][idx],
+                                                order, iterations=iterations, method=method)
+    return lam, X, Y, here

@@ -131,6 +131,8 @@ class ParametricReduction:
         The widened region's margin exceeds the largest motion of a mode between neighbouring snapshots.
     seconds : float
         Wall time of the build (s).
+    full : tuple of bool
+        Per snapshot: a region solve (else only some modes were refined there); empty: all.
     """
 
     system: ParametricSystem
@@ -143,6 +145,7 @@ class ParametricReduction:
     converged: bool = False
     margin_ok: bool = True
     seconds: float = 0.0
+    full: tuple = ()
     _pack: dict = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -153,7 +156,8 @@ class ParametricReduction:
         pack = {"owner": owner, "m": m_max,
                 "pad": np.ones((len(owner), m_max), bool),
                 "anchors": np.full((len(owner), n_snap), np.nan, complex),
-                "starts": np.zeros((len(owner), n_snap, m_max), complex)}
+                "starts": np.zeros((len(owner), n_snap, m_max), complex),
+                "full": np.array(self.full if self.full else (True,) * n_snap, dtype=bool)}
         for key in ("M", "C", "K"):
             n_terms = len(getattr(self.system, key).matrices)
             pack[key] = np.zeros((n_terms, len(owner), m_max, m_max))
@@ -272,8 +276,9 @@ class ParametricReduction:
         self.check(point)
         values = point.parameter_values()
         weights = {key: getattr(self.system, key).weights(values) for key in ("M", "C", "K")}
-        return mode_solve.solve_modes(self._pack, weights, self._nearest_snapshot(point), iterations=iterations,
-                                      method=method)
+        lam, X, Y, _ = mode_solve.solve_modes(self._pack, weights, self._nearest_snapshot(point), iterations=iterations,
+                                              method=method)
+        return lam, X, Y
 
     def solve(self, point: OperatingPoint, solver=None, left: bool = False, vectors: bool = True,
               everything: bool = False, method: str = "rqi") -> Spectrum:
@@ -283,7 +288,7 @@ class ParametricReduction:
         *solver* is accepted for the interface of :class:`~squeal.core.subspace.ProjectedSystem` and ignored.
         """
         lam, Xr, Yr = self.solve_modes(point, method=method)
-        keep = np.ones(lam.size, bool) if everything else self.region.contains(lam)
+        keep = np.isfinite(lam) if everything else self.region.contains(lam)  # NaN: a mode absent at this point
         order = [i for i in np.argsort(lam.imag, kind="stable") if keep[i]]
         lam = lam[order]
         if not vectors and not left:

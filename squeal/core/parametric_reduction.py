@@ -195,28 +195,31 @@ def reduce_parametric(system: ParametricSystem, region: Region, ranges: Mapping[
     batch = _initial(rng)
     lam_max = 0.0
     full: list[dict] = []  # the snapshots with a region solve (the others refine some modes only)
+    is_full: list[bool] = []  # per snapshot
     while True:
         t = time.perf_counter()
         points = [_point(system, base, rng, v) for v in batch]
         solved = run(snapshot, [(*system.matrices(p), wide) for p in points]) if batch else []
         for values, p, (lam, X) in zip(batch, points, solved):
             full.append(dict(values))
+            is_full.append(True)
             say(f"snapshot {len(snapshots) + 1} at " + ", ".join(f"{k} = {v:.6g}" for k, v in values.items())
                 + f": {lam.size} eigenvalues")
             _assign(modes, lam, X, len(snapshots), min_mac, _predicted(red, p) if red is not None else {}, red, joins)
             snapshots.append(dict(values))
             inside = lam[region.contains(lam)]
             lam_max = max(lam_max, float(np.abs(inside).max(initial=0.0)))
-            red = _assemble(system, region, rng, base, modes, snapshots, cluster_rtol, basis_rtol, joins)
+            red = _assemble(system, region, rng, base, modes, snapshots, cluster_rtol, basis_rtol, joins, is_full)
         t_snap = time.perf_counter() - t
         t = time.perf_counter()
         scores, failing, e_max, b_max = [], {}, 0.0, 0.0
-        for tv in training:
+        for tv in training + _midpoints(full, rng):
             if any(all(abs(tv[k] - s[k]) <= 1e-12 * (hi - lo) for k, lo, hi in rng) for s in full):
                 continue
             ks, err = _mode_errors(red, _point(system, base, rng, tv))
             e = err.eigenvalue_errors / (lam_max or 1.0)
             b = err.backward_errors
+            e = np.where(_duplicates(err.eigenvalues), np.inf, e)  # two modes on one eigenvalue: one of them is lost
             e_max, b_max = max(e_max, float(np.max(e, initial=0.0))), max(b_max, float(np.max(b, initial=0.0)))
             score = np.maximum(e / eigenvalue_rtol, b / backward_tol)
             scores.append((float(np.max(score, initial=0.0)), tv))
@@ -244,18 +247,39 @@ def reduce_parametric(system: ParametricSystem, region: Region, ranges: Mapping[
                 pred = _predicted(red, p, eigenvalues=True)
                 s_index = len(snapshots)
                 snapshots.append(tv)
+                is_full.append(False)
                 for k in ks:
                     lam_k, x_k = refine(system, p, *pred[k])
                     modes[k]["vectors"].append(x_k)
                     modes[k]["eigs"][s_index] = lam_k
                 say(f"refined {len(ks)} mode(s) at " + ", ".join(f"{n} = {v:.6g}" for n, v in tv.items()))
-            red = _assemble(system, region, rng, base, modes, snapshots, cluster_rtol, basis_rtol, joins)
+            red = _assemble(system, region, rng, base, modes, snapshots, cluster_rtol, basis_rtol, joins, is_full)
             batch = []
             continue
         batch = _spread([tv for _, tv in worst], rng, min(per_step, max_snapshots - len(full)), n_train)
     margin_ok = _margin_ok(modes, snapshots, rng, region, wide)
     return ParametricReduction(system, region, rng, base, red.blocks, tuple(snapshots), tuple(steps), converged,
-                               margin_ok, time.perf_counter() - t0)
+                               margin_ok, time.perf_counter() - t0, tuple(is_full))
+
+
+def _duplicates(lam: np.ndarray, rtol: float = 1e-9) -> np.ndarray:
+    """Mask of the eigenvalues that another one of *lam* equals to *rtol* (two modes converged to one eigenvalue)."""
+    out = np.zeros(lam.size, bool)
+    for i in range(lam.size):
+        d = np.abs(lam - lam[i]) <= rtol * np.abs(lam[i])
+        d[i] = False
+        out[i] = d.any()
+    return out
+
+
+def _midpoints(full: list[dict], rng) -> list[dict]:
+    """One varied parameter: the midpoints between neighbouring snapshots with a region solve (the training
+    grid's points are used up as snapshots; these keep every interval checked). Several: none."""
+    if len(rng) != 1:
+        return []
+    name = rng[0][0]
+    v = sorted({s[name] for s in full})
+    return [{name: 0.5 * (a + b)} for a, b in zip(v, v[1:])]
 
 
 def _spread(candidates: list[dict], rng, count: int, n_train: int) -> list[dict]:
@@ -276,6 +300,8 @@ def _predicted(red: ParametricReduction, point: OperatingPoint, eigenvalues: boo
     lam, Xr, _ = red.solve_modes(point)
     out = {}
     for i, (b, c) in enumerate(red._pack["owner"]):
+        if not np.isfinite(lam[i]):  # absent at this point
+            continue
         blk = red.blocks[b]
         x = blk.basis @ Xr[i, : blk.size]
         out[blk.modes[c]] = (lam[i], x) if eigenvalues else x
@@ -375,7 +401,7 @@ def predicted_eig(mode: dict, s_index: int) -> complex:
     return list(mode["eigs"].values())[-1]
 
 
-def _assemble(system, region, rng, base, modes, snapshots, cluster_rtol, basis_rtol, joins=()) -> ParametricReduction:
+def _assemble(system, region, rng, base, modes, snapshots, cluster_rtol, basis_rtol, joins=(), full=()) -> ParametricReduction:
     groups = _clusters(modes, len(snapshots), cluster_rtol, joins)
     blocks = []
     for members in groups:
@@ -388,7 +414,7 @@ def _assemble(system, region, rng, base, modes, snapshots, cluster_rtol, basis_r
                 starts[s, c] = V.T @ x
         blocks.append(ModeBlock(V, system.project(V, labels=tuple(f"basis {i}" for i in range(V.shape[1]))), anchors,
                                 starts, tuple(members)))
-    return ParametricReduction(system, region, rng, base, tuple(blocks), tuple(snapshots))
+    return ParametricReduction(system, region, rng, base, tuple(blocks), tuple(snapshots), full=tuple(full))
 
 
 def _clusters(modes, n_snap, rtol, joins=()) -> list[list[int]]:
