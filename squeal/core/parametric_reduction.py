@@ -39,6 +39,15 @@ Greedy choice of the snapshots by an error estimate
     with one sparse LU of P at the reduction's eigenvalue (:func:`refine`; the reduction's pair is
     already close, so three steps reach rounding), added to its basis as a partial snapshot.
 
+Modes that come and go
+    A mode not found at the region-solve snapshot nearest a point (it lay outside the widened
+    region there) is taken as outside the region at that point and not solved
+    (:func:`squeal.mode_solve.present`); without this rule a mode that left the window keeps a
+    poor basis there and its Ritz value can fall inside the region. In one parameter the
+    midpoints between neighbouring snapshots are training points too (the grid's points get used
+    up as snapshots). Two modes on one eigenvalue (to 1e-9) count as a failure of the estimate:
+    one eigenvalue is then lost.
+
 What the estimate cannot see: a mode that is outside the widened region at every snapshot but
 inside the region somewhere between them. The margin is checked against the largest motion of a
 mode between neighbouring snapshots (:attr:`ParametricReduction.margin_ok`). The accuracy at points
