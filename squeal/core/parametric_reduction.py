@@ -391,7 +391,7 @@ def _assign(modes, lam, X, s_index, min_mac, predicted, red, joins):
                 joins.append((blocks[first].modes[0], blocks[order[1]].modes[0]))
             free = [k for k in (group or []) if k not in used]
             if free:
-                k = min(free, key=lambda k: abs(lam[r] - predicted_eig(modes[k], s_index)))
+                k = min(free, key=lambda k: abs(lam[r] - _latest_eigenvalue(modes[k])))
                 modes[k]["vectors"].append(x)
                 modes[k]["eigs"][s_index] = lam[r]
                 used.add(k)
@@ -405,7 +405,7 @@ def _assign(modes, lam, X, s_index, min_mac, predicted, red, joins):
             modes.append({"vectors": [X[:, r]], "eigs": {s_index: lam[r]}})
 
 
-def predicted_eig(mode: dict, s_index: int) -> complex:
+def _latest_eigenvalue(mode: dict) -> complex:
     """The mode's eigenvalue at its latest snapshot (a guess of where it is now)."""
     return list(mode["eigs"].values())[-1]
 

@@ -280,7 +280,8 @@ def fe_reduction(case: Case, *, ranges=None, mu: float | None = None, omega: flo
         ranges = {name: (brake.parameter(name).lower, brake.parameter(name).upper) for name in r["parameters"]}
     for name, (lo, hi) in ranges.items():
         if name in brake.parameter_names:
-            brake.parameter(name).check(lo), brake.parameter(name).check(hi)
+            for v in (lo, hi):
+                brake.parameter(name).check(v)
     base = brake.system.point(case.nominal.mu if mu is None else mu, case.nominal.omega if omega is None else omega)
     workers = r["workers"] if workers is None else workers
 
@@ -346,11 +347,16 @@ class RegionSolver:
                 yield A.indices
                 yield A.indptr
 
-    def solve(self, point, solver=None, left: bool = False, vectors: bool = True) -> Spectrum:
+    def solve_region(self, point) -> RegionSolve:
+        """The :class:`~squeal.core.region.RegionSolve` at *point* (refused unless its discs covered the region)."""
         M, D, K = self.system.matrices(point)
         r = solve_region(M, D, K, self.region)
         if not r.covered:
             raise ParameterError(f"the region solve at {point} did not cover the region {r.region}")
+        return r
+
+    def solve(self, point, solver=None, left: bool = False, vectors: bool = True) -> Spectrum:
+        r = self.solve_region(point)
         return Spectrum(r.eigenvalues, r.vectors if vectors else None, None, point, self.system.labels)
 
 
@@ -361,10 +367,7 @@ def solve_fe_point(model: AnalysisModel, point, *, use_reduction: bool | None = 
         s = model.projected.solve(point)
         eta = pair_errors(model.system, point, s.eigenvalues, s.vectors).backward_errors
         return OperatingResult(s, (), eta)
-    M, D, K = model.system.matrices(point)
-    r = solve_region(M, D, K, fe_region(model.case))
-    if not r.covered:
-        raise ParameterError(f"the region solve at {point} did not cover the region {r.region}")
+    r = RegionSolver(model.system, fe_region(model.case)).solve_region(point)
     return OperatingResult(Spectrum(r.eigenvalues, r.vectors, None, point, model.system.labels), (), r.backward_errors, r)
 
 
