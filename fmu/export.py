@@ -18,7 +18,7 @@ def build_from_config(cfg: dict | Case, path, *, n_outputs: int = 20, model_name
     """``squeal fmu build``: model_build.build_model(cfg, projected=True), then :func:`fmu.build.build_fmu` of its projected system.
 
     For an imported FE brake the FMU is that of its parametric reduction (``[reduction]
-    parameters`` are the inputs, over their declared ranges); a reduction that did not reach its
+    parameters`` are the inputs, over their ``[reduction] ranges`` or declared ranges); a reduction that did not reach its
     tolerances is refused.
 
     Every named parameter of the projected system becomes an input (the springs) or a fixed

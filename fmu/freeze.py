@@ -78,8 +78,8 @@ def freeze(system: ParametricSystem) -> dict[str, np.ndarray]:
 def freeze_reduction(reduction: ParametricReduction) -> dict[str, np.ndarray]:
     """The arrays of ``reduction.npz`` (see :class:`fmu.slave_core.ReducedBrakeModel`).
 
-    ``M``, ``C``, ``K`` (n_terms, n_modes, m, m), ``pad``, ``anchors``, ``starts``: the padded
-    per-mode arrays of the reduction's evaluation (:mod:`squeal.mode_solve`); ``<X>_coefficient``:
+    ``M``, ``C``, ``K`` (n_terms, n_modes, m, m), ``pad``, ``anchors``, ``starts``, ``full``,
+    ``block``: the padded per-mode arrays of the reduction's evaluation (:mod:`squeal.mode_solve`); ``<X>_coefficient``:
     the terms' coefficient texts (checked to read back as the coefficients, as :func:`freeze` does);
     ``names``, ``lower``, ``upper``: the varied parameters and their ranges; ``snapshots``
     (n_snapshots, n_varied): the snapshot points' values; ``base_names``, ``base_values``: every
@@ -99,7 +99,7 @@ def freeze_reduction(reduction: ParametricReduction) -> dict[str, np.ndarray]:
             _check_text(c, probes, f"{name} term {i}")
         out[name] = np.ascontiguousarray(pack[name])
         out[f"{name}_coefficient"] = np.array([c.text for c in op.coefficients], dtype=str)
-    for key in ("pad", "anchors", "starts", "full"):
+    for key in ("pad", "anchors", "starts", "full", "block"):
         out[key] = np.ascontiguousarray(pack[key])
     for key in ("M", "C", "K", "starts"):
         if not np.all(np.isfinite(out[key])):

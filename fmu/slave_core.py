@@ -503,7 +503,7 @@ class ReducedBrakeModel(BrakeModel):
         self.kernel = importlib.import_module(spec["mode_solve_module"])
         parse = importlib.import_module(spec["expression_module"]).Expression
         with np.load(os.path.join(here, "reduction.npz")) as data:
-            self.pack = {key: data[key] for key in ("M", "C", "K", "pad", "anchors", "starts", "full")}
+            self.pack = {key: data[key] for key in ("M", "C", "K", "pad", "anchors", "starts", "full", "block")}
             self.coefficients = {key: [parse(str(t)) for t in data[f"{key}_coefficient"]] for key in ("M", "C", "K")}
             self.varied = [str(x) for x in data["names"]]
             self.lower, self.upper = data["lower"], data["upper"]

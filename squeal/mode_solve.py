@@ -17,6 +17,8 @@ the same operations in the same order, hence the same bits.
     Each mode's exact eigenvalue (1/s, rad/s) at each snapshot (NaN where it was not found).
 ``starts`` : (n_modes, n_snapshots, m) of complex
     Each mode's snapshot eigenvector in its block's coordinates.
+``block`` : (n_modes,) of int, optional
+    Each mode's block number (modes of one block share their terms).
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
-__all__ = ["combine", "in_region", "nearest_ritz", "present", "rqi", "size_classes", "snapshot_order", "solve_modes",
+__all__ = ["combine", "distinct", "in_region", "nearest_ritz", "ritz_pairs", "present", "rqi", "size_classes", "snapshot_order", "solve_modes",
            "solve_padded", "starts", "unit_coordinates"]
 
 
@@ -115,14 +117,33 @@ def rqi(M, D, K, lam, x, iterations: int, norms=None):
     return lam, x, y, ok & np.isfinite(lam)
 
 
-def nearest_ritz(M, D, K, anchor):
-    """The Ritz value of one block nearest *anchor* by a dense eigen solve, with its right and left vectors."""
+def ritz_pairs(M, D, K, anchors):
+    """The Ritz values of one block assigned one-to-one to *anchors* (the smallest total distance) by a
+    dense eigen solve, with their right and left vectors: (lam (k,), X (k, m), Y (k, m))."""
+    import scipy.optimize
+
     m = M.shape[0]
     A = np.block([[np.zeros((m, m)), np.eye(m)], [-np.linalg.solve(M, K), -np.linalg.solve(M, D)]])
-    lam, Z = np.linalg.eig(A)
-    k = int(np.argmin(np.abs(lam - anchor)))
-    P = lam[k] ** 2 * M + lam[k] * D + K
-    return lam[k], Z[:m, k] / np.linalg.norm(Z[:m, k]), scipy.linalg.svd(P.T)[2][-1].conj()
+    ritz, Z = np.linalg.eig(A)
+    anchors = np.atleast_1d(np.asarray(anchors, dtype=complex))
+    _, cols = scipy.optimize.linear_sum_assignment(np.abs(ritz[None, :] - anchors[:, None]))
+    lam = ritz[cols]
+    X = (Z[:m, cols] / np.linalg.norm(Z[:m, cols], axis=0)).T
+    Y = np.array([scipy.linalg.svd((l * l * M + l * D + K).T)[2][-1].conj() for l in lam])
+    return lam, X, Y
+
+
+def nearest_ritz(M, D, K, anchor):
+    """The Ritz value of one block nearest *anchor* by a dense eigen solve, with its right and left vectors."""
+    lam, X, Y = ritz_pairs(M, D, K, [anchor])
+    return lam[0], X[0], Y[0]
+
+
+def distinct(lam, blocks, rtol: float = 1e-9) -> np.ndarray:
+    """Per entry: no other entry of its block (*blocks*: block number per entry) has its eigenvalue to *rtol*."""
+    lam = np.asarray(lam)
+    same = (np.abs(lam[:, None] - lam[None, :]) <= rtol * np.abs(lam)[:, None]) & (blocks[:, None] == blocks[None, :])
+    return same.sum(axis=1) == 1
 
 
 def size_classes(sizes, ratio: float = 1.25):
@@ -147,13 +168,16 @@ def present(anchors: np.ndarray, order: np.ndarray, full=None) -> np.ndarray:
     return ~np.isnan(anchors[:, first])
 
 
-def solve_padded(Mb, Db, Kb, pad, anchors, starts_, order, *, iterations: int = 8, method: str = "rqi"):
+def solve_padded(Mb, Db, Kb, pad, anchors, starts_, order, *, iterations: int = 8, method: str = "rqi", blocks=None):
     """Every mode's eigenvalue and reduced right and left vectors from its assembled block (*Mb*, *Db*, *Kb*: (n_modes, m, m)).
 
     The padding DOFs get mass 1 and stiffness ``(100 max |anchor|)^2`` (decoupled, far above the
     region); each mode starts from its eigenvalue and vector at the first snapshot of *order*
     where it was found. ``method="rqi"``: :func:`rqi`, with :func:`nearest_ritz` for the modes it
-    does not converge for; ``"eig"``: :func:`nearest_ritz` for every mode.
+    does not converge for; ``"eig"``: :func:`nearest_ritz` for every mode. *blocks* (the block number
+    of each mode; modes of one block share their terms): where two modes of one block end on one
+    eigenvalue (rotating or veering modes), the block's Ritz values are assigned one-to-one to its
+    modes by distance to their starting eigenvalues (:func:`ritz_pairs`), so that none is lost.
     """
     if method not in ("rqi", "eig"):
         raise ValueError(f"solve_modes: method must be 'rqi' or 'eig' but found {method!r}")
@@ -174,6 +198,10 @@ def solve_padded(Mb, Db, Kb, pad, anchors, starts_, order, *, iterations: int = 
         lam, X, Y, ok = lam0.copy(), x0.copy(), x0.copy(), np.zeros(lam0.size, bool)
     for k in np.flatnonzero(~ok):
         lam[k], X[k], Y[k] = nearest_ritz(Mb[k], Db[k], Kb[k], lam0[k])
+    if blocks is not None:  # two modes of one block on one Ritz value: the block's Ritz values one-to-one to its modes
+        for b in np.unique(blocks[~distinct(lam, blocks)]):
+            k = np.flatnonzero(blocks == b)
+            lam[k], X[k], Y[k] = ritz_pairs(Mb[k[0]], Db[k[0]], Kb[k[0]], lam0[k])
     return lam, X, Y
 
 
@@ -190,5 +218,6 @@ def solve_modes(pack, weights, order, *, iterations: int = 8, method: str = "rqi
     if idx.size:
         Mb, Db, Kb = (combine(weights[key], pack[key][:, idx]) for key in ("M", "C", "K"))
         lam[idx], X[idx], Y[idx] = solve_padded(Mb, Db, Kb, pack["pad"][idx], pack["anchors"][idx], pack["starts"][idx],
-                                                order, iterations=iterations, method=method)
+                                                order, iterations=iterations, method=method,
+                                                blocks=None if pack.get("block") is None else np.asarray(pack["block"])[idx])
     return lam, X, Y, here

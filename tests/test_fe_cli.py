@@ -150,6 +150,32 @@ def test_fe_configuration_refusals(brake_toml, tmp_path, capsys):
     assert "analysis" in capsys.readouterr().err
 
 
+def test_fmu_with_the_friction_factor_as_input_over_a_narrower_range(brake_toml, tmp_path, capsys):
+    """``[reduction] parameters`` and ``ranges`` choose the FMU's inputs and their ranges."""
+    fmpy = pytest.importorskip("fmpy")
+    toml = tmp_path / "friction.toml"
+    toml.write_text(brake_toml.read_text().replace(
+        "[reduction]\n", "[reduction]\nparameters = [\"friction_scale\"]\nranges = {friction_scale = [0.9, 1.1]}\n")
+        .replace('file = "', f'file = "{brake_toml.parent}/'))
+    path = tmp_path / "friction.fmu"
+    assert main(["fmu", "build", str(toml), "-o", str(path), "--quiet"]) == 0
+    md = fmpy.read_model_description(str(path))
+    inputs = {v.name: v for v in md.modelVariables if v.causality == "input"}
+    assert "friction_scale" in inputs and "omega" not in inputs
+    assert (float(inputs["friction_scale"].min), float(inputs["friction_scale"].max)) == (0.9, 1.1)
+    res = fmpy.simulate_fmu(str(path), start_time=0, stop_time=1, output_interval=1, start_values={"friction_scale": 1.07})
+    dense = _dense(brake_toml, 3.0, 1.07)  # Omega: the nominal point (last disc speed)
+    assert int(res["n_unstable"][-1]) == int((dense.real > 0).sum())
+    capsys.readouterr()
+    for ranges, words in (("{friction_scal = [0.9, 1.1]}", ["friction_scale"]), ("{friction_scale = [0.4, 1.1]}", ["0.5", "declared"]),
+                          ("{friction_scale = [1.1]}", ["[lower, upper]"])):
+        toml.write_text(toml.read_text().split("ranges = ")[0] + f"ranges = {ranges}\n" + toml.read_text().split("ranges = ")[1]
+                        .split("\n", 1)[1])
+        assert main(["analyze", str(toml), "--out", str(tmp_path)]) == 2
+        err = capsys.readouterr().err
+        assert "[reduction] ranges" in err and all(w in err for w in words) and err.count("\n") == 1, err
+
+
 def test_propensity_falls_back_to_exact_solves_when_the_reduction_falls_short(brake_toml, tmp_path, capsys):
     short = tmp_path / "short.toml"
     short.write_text(brake_toml.read_text().replace("training_points = 17", "training_points = 17\nmax_snapshots = 3")

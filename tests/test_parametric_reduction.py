@@ -129,3 +129,53 @@ def test_refusals(system, reduction):
         reduction.point(omega=5.0)
     with pytest.raises(ParameterError, match="reduce over .friction_scale. too"):
         reduction.point(values={"friction_scale": 1.5})
+
+
+def test_two_modes_of_one_block_never_share_one_eigenvalue():
+    """Started both from one eigenpair, two modes of one block get two distinct Ritz values: the
+    assignment of the block's Ritz values to the starting eigenvalues with the least total distance
+    (checked against every ordered pair of distinct Ritz values of a dense companion solve)."""
+    import itertools
+
+    from squeal import mode_solve
+
+    rng = np.random.default_rng(3)
+    m = 6
+    M = np.eye(m) + 0.1 * np.diag(rng.random(m))
+    K = np.diag(1e4 * (1 + np.arange(m))) + 50 * rng.standard_normal((m, m))  # non-symmetric: friction-like
+    D = 0.5 * np.eye(m)
+    A = np.block([[np.zeros((m, m)), np.eye(m)], [-np.linalg.solve(M, K), -np.linalg.solve(M, D)]])
+    ritz, Z = np.linalg.eig(A)
+    up = ritz[ritz.imag > 0]
+    a = up[np.argmin(np.abs(up - up.mean()))]
+    x = Z[:m, np.argmin(np.abs(ritz - a))]
+    anchors = np.array([[a], [a + 0.3 * (up[np.argsort(np.abs(up - a))[1]] - a)]])  # the second near a, toward a neighbour
+    starts = np.array([[x], [x]])[:, :, :]
+    stack = lambda B: np.repeat(B[None], 2, axis=0)
+    pad = np.zeros((2, m), bool)
+    lam_plain, _, _ = mode_solve.solve_padded(stack(M), stack(D), stack(K), pad, anchors, starts, np.array([0]))
+    assert abs(lam_plain[0] - lam_plain[1]) <= 1e-9 * abs(a)  # the failure this guards against: both on a
+    lam, X, Y = mode_solve.solve_padded(stack(M), stack(D), stack(K), pad, anchors, starts, np.array([0]),
+                                        blocks=np.array([0, 0]))
+    assert abs(lam[0] - lam[1]) > 1e-6 * abs(a)
+    best = min(itertools.permutations(range(ritz.size), 2),
+               key=lambda ij: abs(ritz[ij[0]] - anchors[0, 0]) + abs(ritz[ij[1]] - anchors[1, 0]))
+    assert np.allclose(lam, ritz[list(best)], rtol=1e-12, atol=0)
+    for k in range(2):  # right and left vectors of the assigned Ritz values (backward errors at rounding)
+        P = lam[k] ** 2 * M + lam[k] * D + K
+        scale = abs(lam[k]) ** 2 * np.linalg.norm(M) + abs(lam[k]) * np.linalg.norm(D) + np.linalg.norm(K)
+        assert np.linalg.norm(P @ X[k]) <= 1e3 * np.finfo(float).eps * scale  # measured ~1e-15 relative
+        assert np.linalg.norm(Y[k] @ P) <= 1e3 * np.finfo(float).eps * scale
+
+
+def test_a_stuck_mode_joins_only_the_modes_close_to_it_at_a_common_snapshot():
+    from squeal.core.parametric_reduction import _veering
+
+    modes = [{"eigs": {0: -1 + 1000j, 1: -1 + 1001j}}, {"eigs": {0: -2 + 1004j}}, {"eigs": {1: -2 + 1003j}},
+             {"eigs": {0: -1 + 1200j, 1: -1 + 1201j}}, {"eigs": {2: -1 + 1000j}}]
+    # mode 0 stuck: mode 1 (0.4 % away at snapshot 0) and mode 2 (0.2 % at snapshot 1) join it; mode 3 is
+    # 20 % away, mode 4 shares no snapshot with it
+    assert _veering(modes, [0], 0.005, []) == [(0, 1), (0, 2)]
+    assert _veering(modes, [0], 0.003, []) == [(0, 2)]
+    assert _veering(modes, [0], 0.005, [(0, 1)]) == [(0, 2)]  # already one block: not again
+    assert _veering(modes, [3], 0.005, []) == []

@@ -9,6 +9,9 @@
   (max over the exact eigenvalues in the region of the distance to the nearest reduced one,
   relative to the largest |lambda|), the stability of every unstable mode, the backward error of
   the lifted eigenvectors and the time of one evaluation.
+* The same over the friction factor (friction_scale in [0.8, 1.2] on the DR and KR terms, Omega =
+  4 pi), where modes veer and many turn unstable (2 to 23 in the region): converged, and the same
+  checks at values that were not snapshots.
 * The FMU of the reduction (doStep with a changed Omega) and a 200-point tracked Omega sweep.
 
 The paper's Table 2 (Graebner et al. 2016, MATLAB on a 4-core i7) is printed beside our numbers.
@@ -43,6 +46,9 @@ PUBLISHED_STABLE = (("-0.04333", "10095"), ("-1.122", "1409"), ("-1.433", "3521"
                     ("-2.367", "4038"), ("-3.983", "39192"), ("-6.571", "22890"))
 #: Omega values (rad/s) of the accuracy check: none is a snapshot of the reduction (checked).
 TEST_OMEGAS = tuple(np.pi * np.array([2.17, 3.3, 4.45, 5.9, 7.1, 7.83]))
+#: The friction factor's range of the second reduction (the example's propensity input) and its test values.
+FRICTION_RANGE = (0.8, 1.2)
+TEST_FRICTION = (0.83, 0.97, 1.07, 1.13, 1.19)
 
 
 def _printed_digits(text: str) -> int:
@@ -119,28 +125,7 @@ def _run(report) -> None:
                   f"{build:.1f} s: {len(red.snapshots)} snapshots (two processes), {red.modes} modes, {red.size} basis "
                   f"columns (largest block {max(b.size for b in red.blocks)}), converged {red.converged}, margin ok "
                   f"{red.margin_ok}")
-    snaps = [s["Omega"] for s in red.snapshots]
-    errs, etas, signs, evals = [], [], [], []
-    for om in TEST_OMEGAS:
-        assert min(abs(om - s) for s in snaps) > 1e-6, "a test point is a snapshot"
-        p = red.point(omega=om)
-        Mo, Do, Ko = brake.matrices({"Omega": om})
-        exact = solve_region(Mo, Do, Ko, region).eigenvalues
-        s = red.solve(p)
-        errs.append(max(np.min(np.abs(s.eigenvalues - z)) for z in exact) / np.abs(exact).max())
-        etas.append(float(backward_errors(Mo, Do, Ko, s.eigenvalues, s.vectors).max()))
-        ok = True
-        for z in exact[exact.real > 0]:
-            ok &= bool(s.eigenvalues[np.argmin(np.abs(s.eigenvalues - z))].real > 0)
-        ok &= int((s.eigenvalues.real > 0).sum()) == int((exact.real > 0).sum())
-        signs.append(ok)
-        red.solve(p, vectors=False)
-        times = []
-        for _ in range(30):
-            t = time.perf_counter()
-            red.solve(p, vectors=False)
-            times.append(time.perf_counter() - t)
-        evals.append(times)
+    errs, etas, signs, evals = _accuracy(red, brake, region, "Omega", TEST_OMEGAS)
     report.record("fe_reduction_accuracy", {"omegas": list(TEST_OMEGAS), "err_lambda": errs, "backward_error": etas,
                                             "stability_right": signs, "evaluation_s": evals})
     report.target("err_lambda <= 1e-8 at Omega values that were not snapshots", max(errs) <= 1e-8,
@@ -154,6 +139,23 @@ def _run(report) -> None:
                   f"median {1e3 * pooled:.1f} ms over {len(TEST_OMEGAS)} values of Omega x 30 (per Omega "
                   f"{1e3 * min(per):.1f}-{1e3 * max(per):.1f} ms, fastest {1e3 * min(min(ts) for ts in evals):.1f} ms; "
                   "eigenvalues; the paper's POD: 16 ms at d = 40 on 4 cores)")
+    # ---- parametric reduction over the friction factor (the propensity study's input; an FMU input)
+    lo, hi = FRICTION_RANGE
+    t0 = time.perf_counter()
+    red_f = fe_reduction(case, ranges={"friction_scale": FRICTION_RANGE}, workers=2)
+    build_f = time.perf_counter() - t0
+    fe, fb, fs, ft = _accuracy(red_f, brake, region, "friction_scale", TEST_FRICTION, repeats=5)
+    report.record("fe_reduction_friction", {"range": list(FRICTION_RANGE), "seconds": build_f, "converged": red_f.converged,
+                                            "snapshots": len(red_f.snapshots), "region_solves": sum(red_f.full or ()),
+                                            "modes": red_f.modes, "basis_columns": red_f.size, "values": list(TEST_FRICTION),
+                                            "err_lambda": fe, "backward_error": fb, "stability_right": fs,
+                                            "evaluation_s": ft})
+    report.target(f"reduced model over friction_scale in [{lo:g}, {hi:g}] (Omega = 4 pi) reaches its tolerances",
+                  red_f.converged and max(fe) <= 1e-8 and max(fb) <= 1e-10 and all(fs),
+                  f"{build_f:.1f} s: {sum(red_f.full or ())} region solves + {len(red_f.snapshots) - sum(red_f.full or ())} "
+                  f"refinements, {red_f.modes} modes, {red_f.size} columns; at {len(TEST_FRICTION)} other values: "
+                  f"err_lambda {max(fe):.1e}, backward error {max(fb):.1e}, unstable signs {sum(fs)}/{len(fs)}, "
+                  f"evaluation {1e3 * statistics.median([t for ts in ft for t in ts]):.1f} ms")
     # ---- FMU and sweep
     from fmu.bench import bench_reduction_fmu
 
@@ -174,3 +176,33 @@ def _run(report) -> None:
     report.line(f"  ours (this machine, one BLAS thread): exact region solve {ex.timings.total:.1f} s per Omega; mode-wise "
                 f"reduction {build:.1f} s build ({len(red.snapshots)} snapshots, {red.size} columns in {len(red.blocks)} blocks), "
                 f"{1e3 * statistics.median([t for ts in evals for t in ts]):.1f} ms per evaluation at err_lambda <= {max(errs):.0e}")
+
+
+def _accuracy(red, brake, region, name: str, values, repeats: int = 30):
+    """At each of *values* of the varied parameter *name* (none a snapshot): the eigenvalue error against the
+    exact region solve (relative to the largest |lambda|), the lifted pairs' largest backward error, whether
+    every unstable eigenvalue is present with the right sign, and *repeats* evaluation times (s)."""
+    snaps = [s[name] for s in red.snapshots]
+    nominal = dict(red.base.values)
+    errs, etas, signs, evals = [], [], [], []
+    for v in values:
+        assert min(abs(v - s) for s in snaps) > 1e-6, "a test point is a snapshot"
+        p = red.at_values({name: v})
+        Mo, Do, Ko = brake.matrices({"Omega": red.base.omega, **nominal, name: v})
+        exact = solve_region(Mo, Do, Ko, region).eigenvalues
+        s = red.solve(p)
+        errs.append(max(np.min(np.abs(s.eigenvalues - z)) for z in exact) / np.abs(exact).max())
+        etas.append(float(backward_errors(Mo, Do, Ko, s.eigenvalues, s.vectors).max()))
+        ok = True
+        for z in exact[exact.real > 0]:
+            ok &= bool(s.eigenvalues[np.argmin(np.abs(s.eigenvalues - z))].real > 0)
+        ok &= int((s.eigenvalues.real > 0).sum()) == int((exact.real > 0).sum())
+        signs.append(ok)
+        red.solve(p, vectors=False)
+        times = []
+        for _ in range(repeats):
+            t = time.perf_counter()
+            red.solve(p, vectors=False)
+            times.append(time.perf_counter() - t)
+        evals.append(times)
+    return errs, etas, signs, evals

@@ -157,7 +157,8 @@ class ParametricReduction:
                 "pad": np.ones((len(owner), m_max), bool),
                 "anchors": np.full((len(owner), n_snap), np.nan, complex),
                 "starts": np.zeros((len(owner), n_snap, m_max), complex),
-                "full": np.array(self.full if self.full else (True,) * n_snap, dtype=bool)}
+                "full": np.array(self.full if self.full else (True,) * n_snap, dtype=bool),
+                "block": np.array([b for b, _ in owner], dtype=np.int64)}
         for key in ("M", "C", "K"):
             n_terms = len(getattr(self.system, key).matrices)
             pack[key] = np.zeros((n_terms, len(owner), m_max, m_max))

@@ -18,7 +18,8 @@ Snapshots
     one whose best MAC is below ``min_mac`` starts a new mode.
 Blocks
     A mode's basis V_b (real, orthonormal) spans the real and imaginary parts of its snapshot
-    eigenvectors; modes whose eigenvalues come closer than ``cluster_rtol`` share one block. Every
+    eigenvectors; modes whose eigenvalues come closer than ``cluster_rtol`` share one block, and so
+    do veering modes (below). Every
     term is projected once, ``V_b^T A_i V_b``, so an evaluation at a new p is, per block, a
     weighted sum of small matrices and one dense eigen solve of size 2 m_b (all blocks of one
     size in one batched :func:`numpy.linalg.eig`); of the block's Ritz values those nearest its
@@ -37,7 +38,8 @@ Greedy choice of the snapshots by an error estimate
     modes are above the tolerances (``refine_modes``, after ``min_full`` region solves), a step
     refines just those: each one's exact pair at its worst training point by inverse iteration
     with one sparse LU of P at the reduction's eigenvalue (:func:`refine`; the reduction's pair is
-    already close, so three steps reach rounding), added to its basis as a partial snapshot.
+    already close, so three steps reach rounding), added to its basis as a partial snapshot; a
+    refinement step that does not halve the worst estimate is followed by a region solve.
 
 Modes that come and go
     A mode not found at the region-solve snapshot nearest a point (it lay outside the widened
@@ -47,6 +49,18 @@ Modes that come and go
     midpoints between neighbouring snapshots are training points too (the grid's points get used
     up as snapshots). Two modes on one eigenvalue (to 1e-9) count as a failure of the estimate:
     one eigenvalue is then lost.
+
+Veering modes
+    Where two modes come close (a disc's doublet split by friction, a pair coupling into flutter),
+    their shapes rotate into each other as the parameters move: each one's own basis keeps
+    missing a part of the other, and its estimate stops converging while its shape assignment
+    swaps between snapshots. A mode whose estimate has not halved over three region-solve steps
+    joins, from then on, one block with the modes within ``veer_rtol`` of it at a common snapshot
+    (measured on the TU Berlin M0 over its friction factor 0.8-1.2: without the joins 14 modes
+    were still above the tolerances after 16 region solves, with them the build converged; over
+    Omega no mode stalls and the blocks stay as they were). In a block of several modes, where
+    two of them end on one Ritz value the block's Ritz values are assigned one-to-one to its
+    modes (:func:`squeal.mode_solve.ritz_pairs`).
 
 What the estimate cannot see: a mode that is outside the widened region at every snapshot but
 inside the region somewhere between them. The margin is checked against the largest motion of a
@@ -121,8 +135,8 @@ def reduce_parametric(system: ParametricSystem, region: Region, ranges: Mapping[
                       base: OperatingPoint | None = None, snapshot: Callable = region_snapshot,
                       eigenvalue_rtol: float = 1e-9, backward_tol: float = 1e-10, margin: float = 0.05,
                       n_train: int = 33, max_snapshots: int = 16, min_mac: float = 0.5, cluster_rtol: float = 0.0,
-                      basis_rtol: float = 1e-12, mapper=None, per_step: int = 1, min_full: int = 5,
-                      refine_modes: int = 8, progress=None) -> ParametricReduction:
+                      veer_rtol: float = 0.01, basis_rtol: float = 1e-12, mapper=None, per_step: int = 1,
+                      min_full: int = 5, refine_modes: int = 8, progress=None) -> ParametricReduction:
     """Build the mode-wise reduced model of *system* over *ranges* (module docstring).
 
     Parameters
@@ -153,6 +167,11 @@ def reduce_parametric(system: ParametricSystem, region: Region, ranges: Mapping[
         eigenvector and the latest one of the mode it is assigned to.
     cluster_rtol : float
         Modes closer than this relative distance at some snapshot share a block (0: never).
+    veer_rtol : float
+        A mode whose estimate does not halve over three region-solve steps (after *min_full*
+        of them) shares a block from then on with the modes within this relative
+        distance of it at a common snapshot (0: never): veering modes, whose shapes rotate into
+        each other as the parameters move, converge in one basis and not in two.
     basis_rtol : float
         Singular values of a block's snapshot matrix below this fraction of the largest are dropped.
     mapper : callable, optional
@@ -205,6 +224,8 @@ def reduce_parametric(system: ParametricSystem, region: Region, ranges: Mapping[
     lam_max = 0.0
     full: list[dict] = []  # the snapshots with a region solve (the others refine some modes only)
     is_full: list[bool] = []  # per snapshot
+    refined_from = None  # the worst score before the latest refinement step (None: the latest step was a region solve)
+    history: list[dict] = []  # per region-solve step: {mode: its worst score} of the modes above the tolerances
     while True:
         t = time.perf_counter()
         points = [_point(system, base, rng, v) for v in batch]
@@ -242,9 +263,22 @@ def reduce_parametric(system: ParametricSystem, region: Region, ranges: Mapping[
             + (f"; {len(failing)} modes above the tolerances" if failing else ""))
         worst = [sv for sv in sorted(scores, key=lambda x: -x[0]) if sv[0] > 1.0]
         converged = not worst
+        if batch and veer_rtol > 0 and len(full) >= min_full:  # stagnating modes join their close neighbours
+            stuck = [k for k, (sc, _) in failing.items() if all(k in h for h in history[-2:]) and len(history) >= 2
+                     and sc > 0.5 * history[-2][k]]
+            new = _veering(modes, stuck, veer_rtol, joins)
+            if new:
+                joins.extend(new)
+                red = _assemble(system, region, rng, base, modes, snapshots, cluster_rtol, basis_rtol, joins, is_full)
+                say(f"{len(new)} veering pair(s) of modes joined into one basis")
+        if batch:
+            history.append({k: sc for k, (sc, _) in failing.items()})
         if converged or len(full) >= max_snapshots or len(snapshots) - len(full) >= 4 * max_snapshots:
             break
-        if len(full) >= min_full and len(failing) <= refine_modes:
+        # refinement stalls (e.g. two modes on one eigenvalue, which a refined pair does not separate): a region solve
+        stalled = refined_from is not None and worst[0][0] > 0.5 * refined_from
+        if len(full) >= min_full and len(failing) <= refine_modes and not stalled:
+            refined_from = worst[0][0]
             # few modes left: their exact pairs at their worst points by inverse iteration (one sparse LU each)
             t = time.perf_counter()
             by_point = {}
@@ -265,10 +299,25 @@ def reduce_parametric(system: ParametricSystem, region: Region, ranges: Mapping[
             red = _assemble(system, region, rng, base, modes, snapshots, cluster_rtol, basis_rtol, joins, is_full)
             batch = []
             continue
+        refined_from = None
         batch = _spread([tv for _, tv in worst], rng, min(per_step, max_snapshots - len(full)), n_train)
     margin_ok = _margin_ok(modes, snapshots, rng, region, wide)
     return ParametricReduction(system, region, rng, base, red.blocks, tuple(snapshots), tuple(steps), converged,
                                margin_ok, time.perf_counter() - t0, tuple(is_full))
+
+
+def _veering(modes, stuck, rtol: float, joins) -> list[tuple[int, int]]:
+    """Pairs (k, j) of a mode k in *stuck* and a mode j within *rtol* (relative) of it at a common snapshot, not yet joined."""
+    groups = {k: g for g in _clusters(modes, 0, 0.0, joins) for k in g}
+    out = []
+    for k in stuck:
+        for j, m in enumerate(modes):
+            if j == k or j in groups[k] or any(j in (a, b) and k in (a, b) for a, b in out):
+                continue
+            common = set(m["eigs"]) & set(modes[k]["eigs"])
+            if any(abs(m["eigs"][s] - modes[k]["eigs"][s]) <= rtol * abs(modes[k]["eigs"][s]) for s in common):
+                out.append((k, j))
+    return out
 
 
 def _duplicates(lam: np.ndarray, rtol: float = 1e-9) -> np.ndarray:

@@ -271,13 +271,14 @@ def fe_reduction(case: Case, *, ranges=None, mu: float | None = None, omega: flo
     """The parametric reduction of the Case's FE brake.
 
     Over *ranges* ({name: (lower, upper)}; default: the ``[reduction] parameters`` over their
-    declared ranges), every other parameter at the nominal point (``case.nominal``, or *mu*,
+    ``[reduction] ranges``, else their declared ranges), every other parameter at the nominal point (``case.nominal``, or *mu*,
     *omega*; the declared nominal values), with the ``[reduction]`` tolerances.
     """
     cfg = case.config
     brake, r = cfg["fe_brake"], cfg["reduction"]
     if ranges is None:
-        ranges = {name: (brake.parameter(name).lower, brake.parameter(name).upper) for name in r["parameters"]}
+        ranges = {name: r["ranges"].get(name, (brake.parameter(name).lower, brake.parameter(name).upper))
+                  for name in r["parameters"]}
     for name, (lo, hi) in ranges.items():
         if name in brake.parameter_names:
             for v in (lo, hi):
@@ -289,6 +290,7 @@ def fe_reduction(case: Case, *, ranges=None, mu: float | None = None, omega: flo
         return reduce_parametric(brake.system, fe_region(case), ranges, base=base,
                                  eigenvalue_rtol=r["eigenvalue_tolerance"], backward_tol=r["backward_error_tolerance"],
                                  max_snapshots=r["max_snapshots"], cluster_rtol=r["cluster_tolerance"],
+                                 veer_rtol=r["veering_tolerance"],
                                  n_train=r["training_points"], per_step=workers, mapper=mapper, progress=progress)
 
     if workers <= 1:

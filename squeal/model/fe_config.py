@@ -14,10 +14,12 @@ valid key, types and ranges checked)::
 
     [reduction]                       # the fast path of sweeps, the FMU and propensity studies
     parameters = ["Omega"]            # varied over their declared ranges (default: Omega if its range is finite)
+    ranges = {friction_scale = [0.8, 1.2]}  # optional: narrower ranges of varied parameters for the reduction
     eigenvalue_tolerance = 1e-8       # estimated eigenvalue error / largest |lambda| in the region
     backward_error_tolerance = 1e-10  # backward error of the lifted eigenpairs
     max_snapshots = 16
     cluster_tolerance = 0.0           # modes closer than this relative distance share a basis
+    veering_tolerance = 0.01          # a mode that stops converging shares a basis with the modes this close
     training_points = 33
     workers = 1                       # processes for the snapshot solves (2: two snapshots per step)
 
@@ -54,10 +56,14 @@ FE_SCHEMA: dict[str, dict[str, Key]] = {
     },
     "reduction": {
         "parameters": Key(list, None, "parameters varied over their declared ranges (default: Omega)", item=str),
+        "ranges": Key(dict, {}, "narrower ranges of varied parameters for the reduction: {name = [lower, upper]} "
+                      "within the declared ones"),
         "eigenvalue_tolerance": _f(1e-8, "estimated eigenvalue error relative to the largest |lambda|", 0.0, 1.0, open_low=True),
         "backward_error_tolerance": _f(1e-10, "backward error of the lifted eigenpairs", 0.0, 1.0, open_low=True),
         "max_snapshots": Key(int, 16, "largest number of snapshot solves", low=1, high=1000),
         "cluster_tolerance": _f(0.0, "modes closer than this relative distance share a basis", 0.0, 1.0),
+        "veering_tolerance": _f(0.01, "a mode whose estimate stops converging shares a basis with the modes closer "
+                                "than this relative distance (veering pairs)", 0.0, 1.0),
         "training_points": Key(int, 33, "training points per parameter", low=3, high=10000),
         "workers": Key(int, 1, "processes for the snapshot solves", low=1, high=256),
     },
@@ -134,6 +140,18 @@ def load_fe_config(path, raw: dict | None = None) -> dict:
         if not (math.isfinite(q.lower) and math.isfinite(q.upper)):
             raise ConfigError(f"{p}: [reduction] parameters: '{name}' has no finite range: declare "
                               f"[fe_brake.parameters.{name}] range = [lower, upper]")
+    for name, value in r["ranges"].items():
+        where = f"{p}: [reduction] ranges: '{name}'"
+        if name not in r["parameters"]:
+            raise ConfigError(f"{where} is not among the reduction's parameters {r['parameters']}{nearest(name, r['parameters'])}")
+        if not (isinstance(value, list) and len(value) == 2 and all(isinstance(v, (int, float)) for v in value)):
+            raise ConfigError(f"{where} must be [lower, upper] (two numbers) but found {value!r}")
+        lo, hi = (float(v) for v in value)
+        q = brake.parameter(name)
+        if not (q.lower <= lo < hi <= q.upper):
+            raise ConfigError(f"{where} must satisfy {q.lower:g} <= lower < upper <= {q.upper:g} (the declared range) "
+                              f"but found {[lo, hi]}")
+        r["ranges"][name] = (lo, hi)
     cfg["fe_brake"] = brake
     cfg["_path"] = str(p)
     cfg["_base_dir"] = str(p.resolve().parent)
