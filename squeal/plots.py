@@ -22,9 +22,9 @@ def _plt():
     return plt
 
 
-def _save(fig, path) -> None:
+def _save(fig, path, dpi: int = 130) -> None:
     def write(tmp):
-        fig.savefig(tmp, dpi=130, format="png", bbox_inches="tight")
+        fig.savefig(tmp, dpi=dpi, format="png", bbox_inches="tight")
 
     atomic_write(path, write)
 

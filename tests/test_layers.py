@@ -22,9 +22,10 @@ LAYERS = (
     ("face", ("squeal",)),  # the package's own face: squeal/__init__.py (disc models and errors)
     ("core", ("squeal.core",)),
     ("model", ("squeal.model",)),
-    ("studies", ("squeal.studies",)),
+    ("studies", ("squeal.studies",  # mode shapes: the fields, their pictures, their ParaView files
+                  "squeal.studies.mode_shapes", "squeal.studies.mode_pictures", "squeal.studies.mode_files")),
     ("outside", ("fmu", "transient")),  # the FMU and the time-domain verifier, on top of the library
-    ("top", ("squeal.bench", "squeal.cli", "squeal.__main__")),  # __main__: `python -m squeal` runs the CLI
+    ("top", ("squeal.bench", "squeal.cli", "squeal.cli.modes", "squeal.__main__")),  # __main__: `python -m squeal` runs the CLI
 )
 
 

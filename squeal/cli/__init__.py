@@ -1,7 +1,7 @@
 """The ``squeal`` command: one entry point, one subcommand per job, one module per subcommand.
 
-Each command module (``disc``, ``analyze``, ``discs``, ``sweep``, ``verify``, ``tune``, ``fmu``,
-``propensity``, ``diagnose``, ``bench``) has ``add_parser(sub)``, which declares its arguments
+Each command module (``disc``, ``analyze``, ``modes``, ``discs``, ``sweep``, ``verify``, ``tune``,
+``fmu``, ``propensity``, ``diagnose``, ``bench``) has ``add_parser(sub)``, which declares its arguments
 (with the shared parent parsers of :mod:`squeal.cli.common`), and a ``run(args)`` that does the
 work and prints the report. The command modules import what their work needs inside ``run``, so
 that ``squeal --help`` and a refused argument do not load the model, the studies or the FMU.
@@ -17,12 +17,12 @@ import sys
 
 from ..errors import SquealError
 from ..threads import configure
-from . import analyze, bench, common, diagnose, disc, discs, fmu, propensity, sweep, tune, verify
+from . import analyze, bench, common, diagnose, disc, discs, fmu, modes, propensity, sweep, tune, verify
 
 __all__ = ["main", "build_parser"]
 
 #: the subcommands in the order ``squeal --help`` lists them
-COMMANDS = (disc, analyze, discs, sweep, verify, tune, fmu, propensity, diagnose, bench)
+COMMANDS = (disc, analyze, modes, discs, sweep, verify, tune, fmu, propensity, diagnose, bench)
 
 
 def build_parser() -> argparse.ArgumentParser:

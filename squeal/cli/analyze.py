@@ -17,6 +17,10 @@ def add_parser(sub) -> None:
                                 common.out("folder for the plots and the JSON result (default squeal-out)"),
                                 common.json_out("JSON result (default OUT/analysis.json)"), common.quiet()])
     p.add_argument("--solver", choices=("full", "projected"), help="override [analysis] solver")
+    p.add_argument("--modes", action="store_true", help="also write the mode shapes of every unstable mode (pictures, "
+                   "GIF, VTU series as squeal modes does) into OUT/modes/")
+    p.add_argument("--frames", type=int, default=24, metavar="N", help="with --modes: phase steps over one period "
+                   "(default 24)")
     p.set_defaults(func=run)
 
 
@@ -30,10 +34,18 @@ def run(args) -> int:
     from ..io import OutputSet, check_output, write_json
     from ..plots import plot_noise_index
 
+    if args.modes:
+        from .modes import check_frames
+
+        check_frames(args.frames)
     cfg = load(args)
     if args.solver:
         cfg["analysis"]["solver"] = args.solver
     case = Case.from_config(cfg)
+    if args.modes:
+        from .modes import check_drawable
+
+        check_drawable(case)
     outdir = Path(args.out)
     json_path = Path(args.json) if args.json else outdir / "analysis.json"
     check_output(json_path, "--json" if args.json else "--out")
@@ -41,7 +53,7 @@ def run(args) -> int:
     say = progress_lines(args.quiet)
     model = build_model(case, progress=say)
     if model.is_fe:
-        return _run_fe(model, case, outdir, json_path, say)
+        return _run_fe(model, case, outdir, json_path, say, args)
     info = model.info
     print(f"stationary DOFs {info['stationary_dofs']}"
           + (f", reduced {info['reduced_dofs']} ({info['fixed_interface_modes']} fixed-interface modes)" if "reduced_dofs" in info else "")
@@ -78,11 +90,29 @@ def run(args) -> int:
     with OutputSet():
         plot_noise_index(results, outdir / "noise_index.png", bands=table4_bands(), title="Predicted unstable modes")
         write_json(json_path, out)
+        if args.modes:
+            _write_modes(model, results, outdir, args.frames, say)
     print(f"wrote {json_path} and {outdir / 'noise_index.png'}")
     return 0
 
 
-def _run_fe(model, case, outdir, json_path, say) -> int:
+def _write_modes(model, results, outdir, frames, say) -> None:
+    """``--modes``: the pictures and VTU series of every unstable mode, one folder per operating point."""
+    from ..studies.mode_shapes import mode_shape
+    from .modes import describe, write_mode_outputs
+
+    for r in results:
+        p = r.spectrum.point
+        folder = outdir / "modes" / f"mu{p.mu:g}_Omega{p.omega:g}"
+        for i in r.spectrum.unstable():
+            say(f"mode shape {i + 1} at mu = {p.mu:g}, Omega = {p.omega:g} rad/s")
+            shape = mode_shape(model, r, int(i))
+            write_mode_outputs(shape, folder, frames)
+            print(f"  mu = {p.mu:g}, Omega = {p.omega:g}: {describe(shape)}")
+    print(f"mode shapes in {outdir / 'modes'}")
+
+
+def _run_fe(model, case, outdir, json_path, say, args) -> int:
     """``squeal analyze`` on an imported FE brake: the exact region solve (or the reduction) at every operating point."""
     from ..io import OutputSet, write_json
     from ..model.build import fe_region, solve_point
@@ -120,5 +150,7 @@ def _run_fe(model, case, outdir, json_path, say) -> int:
     with OutputSet():
         plot_noise_index(results, outdir / "noise_index.png", title=f"Unstable modes of {brake.name}")
         write_json(json_path, out)
+        if args.modes:
+            _write_modes(model, results, outdir, args.frames, say)
     print(f"wrote {json_path} and {outdir / 'noise_index.png'}")
     return 0

@@ -229,6 +229,11 @@ class StationaryModel:
         Element terms among the springs (e.g. ``friction_layer_factor``, ``pad_modulus``: the
         high-rank terms a reduction projects) on the full DOFs at unit value (with *expansion*),
         so that their strain energy is split by component instead of counted as an interface.
+    full_dof_node : ndarray of int, optional
+        Node id of each full DOF (with *expansion*; -1 for a generalised coordinate), so that an
+        expanded vector can be drawn on the nodes (mode shapes).
+    full_dof_direction : tuple of str, optional
+        Direction of each full DOF (with *expansion*).
     """
 
     mass: sps.csr_matrix
@@ -246,6 +251,8 @@ class StationaryModel:
     full_stiffness: sps.csr_matrix | None = None
     full_springs: tuple = ()
     name: str = "stationary"
+    full_dof_node: np.ndarray | None = None
+    full_dof_direction: tuple[str, ...] | None = None
     _dof_lookup: dict = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -296,6 +303,17 @@ class StationaryModel:
             object.__setattr__(self, "dof_component", comp)
         if self.damping.kind == "matrix":
             square("damping matrix", self.damping.matrix, n)
+        if (self.full_dof_node is None) != (self.full_dof_direction is None):
+            raise ParameterError("full_dof_node and full_dof_direction: give both or neither")
+        if self.full_dof_node is not None:
+            full_node, full_dirs = np.asarray(self.full_dof_node, dtype=int), tuple(self.full_dof_direction)
+            if full_node.ndim != 1 or len(full_dirs) != full_node.size:
+                raise ParameterError(f"full_dof_direction: expected {full_node.size} entries but found {len(full_dirs)}")
+            if self.expansion is not None and self.expansion.shape[0] != full_node.size:
+                raise ParameterError(f"full_dof_node: expected {self.expansion.shape[0]} entries (the expansion's rows) "
+                                     f"but found {full_node.size}")
+            object.__setattr__(self, "full_dof_node", full_node)
+            object.__setattr__(self, "full_dof_direction", full_dirs)
         lookup = {(int(nd), d): i for i, (nd, d) in enumerate(zip(dof_node, dirs)) if nd >= 0}
         object.__setattr__(self, "_dof_lookup", lookup)
         if len(self.contacts) == 0:

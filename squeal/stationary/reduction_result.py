@@ -37,7 +37,7 @@ class ReductionResult:
         generalised spring coordinates (node -1, direction ``"q"``, component ``"interface"``),
         then the modal coordinates (node -1, ``"q"``, ``"modal"``), with ``expansion``
         (the full map back to the original DOFs), ``full_dof_component``, ``full_mass`` and
-        ``full_stiffness`` (the original K0) set.
+        ``full_stiffness`` (the original K0), ``full_dof_node`` and ``full_dof_direction`` set.
     boundary : ndarray of int
         Full-model indices of the physical boundary DOFs, in the order of the reduced model.
     interior : ndarray of int
@@ -279,6 +279,8 @@ def reduced_model(model: StationaryModel, boundary: ReductionBoundary, Mred, Kre
         full_stiffness=model.K0,
         full_springs=tuple((s.name, s.matrix) for s in boundary.projected) if keep_expansion else (),
         name=f"{model.name} (Craig-Bampton)",
+        full_dof_node=model.dof_node if keep_expansion else None,
+        full_dof_direction=model.dof_direction if keep_expansion else None,
     )
 
 
