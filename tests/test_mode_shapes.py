@@ -45,7 +45,7 @@ def test_nodal_diameters_read_off_the_field_are_the_participation_ones(default):
         # the shape is scaled to a largest displacement 1 (disc |w| or a node's |u|)
         big = max(np.abs(shape.disc.w).max(), shape.mesh.magnitude.max())
         assert abs(big - 1) < 1e-12
-        assert shape.mesh.xyz.shape[0] > 1000 and shape.pads  # the reference brake's full mesh, the pad outlines
+        assert shape.mesh.elements.shape[0] > 1000 and shape.pads  # the reference brake's hexahedra, the pad outlines
 
 
 def _ring(l, n=72):
@@ -106,6 +106,7 @@ def test_vtu_series_reads_back_exactly(default, tmp_path):
                 assert np.array_equal(x[:, 2], shape.disc.w.ravel()) and not x[:, :2].any()
             else:
                 assert np.array_equal(x, z) and np.array_equal(mesh.points, shape.mesh.xyz)
+                assert np.array_equal(mesh.cells_dict["hexahedron"], shape.mesh.elements)  # the reference brake's mesh
             assert np.array_equal(mesh.point_data["displacement"], np.real(x * np.exp(1j * phases(n)[k])))
 
 
@@ -133,7 +134,7 @@ def patched(default, monkeypatch):
     (["--mode", "999"], "mode 999 does not exist; the "),
     (["--frequency", "100"], "no mode within 1 % of 100 Hz; the "),
     (["--frames", "1"], "--frames 1"),
-    (["--mu", "0.7", "--omega", "nan"], ""),
+    (["--mu", "0.7", "--omega", "nan"], "--omega nan: expected a finite number"),
 ])
 def test_modes_cli_bad_input_one_line(patched, tmp_path, capsys, argv, needle):
     out = tmp_path / "out"
@@ -184,3 +185,30 @@ def test_analyze_modes_on_an_imported_model(tmp_path, capsys):
     folder = out / "modes" / "mu0.7_Omega6.2"
     assert unstable and len(list(folder.glob("*_mesh.png"))) == len(unstable)
     assert len(list(folder.glob("*_vtu/*_mesh.pvd"))) == len(unstable)
+
+
+def test_fe_brake_mesh_from_its_node_and_dof_tables():
+    """An FE brake's vector is on its physical DOFs: x, y as given, r and theta turned into x, y at the node's angle."""
+    from squeal.core.eigen import Spectrum
+    from squeal.core.parametric import OperatingPoint
+    from squeal.errors import ParameterError
+    from squeal.model.build import AnalysisModel, OperatingResult
+    from squeal.model.fe_brake import FEBrake
+    from squeal.model.fe_matrices import DofTable
+    from squeal.stationary.model import Nodes
+    from squeal.studies.mode_shapes import mode_shape
+
+    nodes = Nodes([10, 20], [0.1, 0.12], [0.0, np.pi / 2], [0.0, 0.01])
+    dofs = DofTable(np.array([10, 10, 10, 20, 20, 20, -1]), ("x", "y", "z", "r", "theta", "z", "q"))
+    x = np.array([1.0, 2j, -1.0, 3.0, 1j, 0.5, 7.0])
+    s = Spectrum(np.array([-1 + 2j * np.pi * 1000]), x[:, None], None, OperatingPoint(0.4, 12.0))
+    brake = FEBrake("toy FE", Path("."), None, (), (), (), nodes, dofs)
+    shape = mode_shape(AnalysisModel(brake, None, None), OperatingResult(s, ()), 0)
+    u = np.array([[1.0, 2j, -1.0], [-1j, 3.0, 0.5]])  # node 20 at theta = 90 deg: u_x = -u_theta, u_y = u_r
+    factor = shape.mesh.u[0, 0] / u[0, 0]
+    assert np.allclose(shape.mesh.u, factor * u, rtol=1e-15, atol=1e-15)
+    assert abs(shape.mesh.magnitude.max() - 1) < 1e-15 and shape.disc is None and shape.mesh.elements is None
+    assert np.allclose(shape.mesh.xyz, [[0.1, 0, 0], [0, 0.12, 0.01]], atol=1e-17)
+    bare = FEBrake("bare", Path("."), None, (), (), ())
+    with pytest.raises(ParameterError, match="has no node coordinates"):
+        mode_shape(AnalysisModel(bare, None, None), OperatingResult(s, ()), 0)

@@ -87,7 +87,14 @@ def run(args) -> int:
     from ..model.build import build_model, solve_point
     from ..studies.mode_shapes import mode_shape, select_mode
 
+    import math
+
+    from ..errors import ParameterError
+
     check_frames(args.frames)
+    for name, value in (("--mu", args.mu), ("--omega", args.omega)):
+        if value is not None and not math.isfinite(value):
+            raise ParameterError(f"{name} {value}: expected a finite number")
     case = load_case(args)
     check_drawable(case)
     outdir = check_output(Path(args.out), "--out", folder=True)

@@ -4,7 +4,8 @@ Frame k holds ``displacement = Re(z e^{i phi_k})``, phi_k = 2 pi k / n (one peri
 every frame also the complex shape itself as ``real`` and ``imaginary`` (point data, 3-vectors
 in x, y, z; relative units, see :class:`~squeal.studies.mode_shapes.ModeShape`). The disc is
 its friction face z = +h/2 as quadrilaterals of the polar grid (the normal displacement along
-z); the stationary mesh is its nodes (vertex cells: the reduced model keeps no elements).
+z); the stationary mesh is the reference brake's hexahedra, or an imported model's nodes (vertex
+cells: the import has no elements).
 In ParaView: open the ``.pvd``, apply *Warp By Vector* on ``displacement`` and play the
 frames (the time value of frame k is phi_k / 2 pi).
 
@@ -86,5 +87,6 @@ def write_vtu_series(shape: ModeShape, folder, *, frames: int = 24, stem: str = 
         out += _series(folder, f"{stem}_disc", points, [("quad", quads)], u, frames)
     if shape.mesh is not None:
         m = shape.mesh
-        out += _series(folder, f"{stem}_mesh", m.xyz, [("vertex", np.arange(len(m.xyz))[:, None])], m.u, frames)
+        cells = [("hexahedron", m.elements)] if m.elements is not None else [("vertex", np.arange(len(m.xyz))[:, None])]
+        out += _series(folder, f"{stem}_mesh", m.xyz, cells, m.u, frames)
     return out

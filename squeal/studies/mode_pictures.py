@@ -13,6 +13,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..io import atomic_write
 from ..plots import _plt, _save
+from ..stationary.solid import boundary_faces
 from .mode_shapes import ModeShape, phases
 
 __all__ = ["plot_disc_field", "plot_mesh_field", "animate_mode", "mode_title", "wave_text"]
@@ -22,7 +23,11 @@ SIGNED, MAGNITUDE = "RdBu_r", "viridis"
 
 
 def wave_text(shape: ModeShape) -> str:
-    """``'4 nodal diameters, forward/backward 0.91 (standing)'`` for the disc, '' without one."""
+    """``'4 nodal diameters, forward/backward 0.91 (standing)'`` for the disc, '' without one.
+
+    The words: *standing* when the larger wave is under 1.5 times the smaller, *mostly forward*
+    (backward) under 5 times, *travelling forward* (backward) above.
+    """
     d = shape.disc
     if d is None:
         return ""
@@ -68,16 +73,6 @@ def _pads(ax, shape: ModeShape) -> None:
                 label=f"{name} (side {'+' if side > 0 else '-'})" if k < 6 else None)
 
 
-def _disc_panels(axes, shape: ModeShape, real: np.ndarray):
-    d = shape.disc
-    X, Y = _closed_grid(d)
-    big = float(np.max(np.abs(d.w), initial=0.0)) or 1.0
-    m1 = axes[0].pcolormesh(X, Y, _closed(real), cmap=SIGNED, vmin=-big, vmax=big, shading="gouraud")
-    if np.ptp(real) > 0:
-        axes[0].contour(X, Y, _closed(real), levels=[0.0], colors="k", linewidths=0.8)
-    return m1
-
-
 def _finish_axes(ax, d) -> None:
     b = 1e3 * d.r[-1]
     ax.set_xlim(-1.05 * b, 1.05 * b)
@@ -87,7 +82,7 @@ def _finish_axes(ax, d) -> None:
     ax.set_ylabel("y (mm)")
 
 
-def plot_disc_field(shape: ModeShape, path, *, dpi: int = 100) -> str:
+def plot_disc_field(shape: ModeShape, path, *, dpi: int = 80) -> str:
     """PNG of the disc's normal surface displacement: Re at the phase of largest amplitude (nodal lines black) and |w|.
 
     The pads' outlines (convex hull of their active contacts; solid: side +1, dashed: side -1)
@@ -98,8 +93,11 @@ def plot_disc_field(shape: ModeShape, path, *, dpi: int = 100) -> str:
         raise ParameterError(f"mode {shape.number}: no disc field ({shape.note or 'an FE brake has no disc modes'})")
     plt = _plt()
     fig, axes = plt.subplots(1, 2, figsize=(11, 5.4))
-    m1 = _disc_panels(axes, shape, np.real(d.w))
     X, Y = _closed_grid(d)
+    real, big = np.real(d.w), float(np.max(np.abs(d.w), initial=0.0)) or 1.0
+    m1 = axes[0].pcolormesh(X, Y, _closed(real), cmap=SIGNED, vmin=-big, vmax=big, shading="gouraud")
+    if np.ptp(real) > 0:
+        axes[0].contour(X, Y, _closed(real), levels=[0.0], colors="k", linewidths=0.8)
     m2 = axes[1].pcolormesh(X, Y, _closed(np.abs(d.w)), cmap=MAGNITUDE, vmin=0.0, shading="gouraud")
     for ax, m, label in ((axes[0], m1, "Re w at the phase of largest amplitude (nodal lines black)"),
                          (axes[1], m2, "|w| (envelope over the period)")):
@@ -125,54 +123,94 @@ def _deformed(mesh, phase: float, scale: float) -> tuple[np.ndarray, np.ndarray]
     return 1e3 * (mesh.xyz + scale * np.real(mesh.u * np.exp(1j * phase))), mesh.magnitude
 
 
-def _scale(mesh, fraction: float = 0.06) -> float:
+def _scale(mesh, fraction: float = 0.08) -> float:
     """Deformation scale: the largest displacement drawn as *fraction* of the mesh's size."""
     size = float(np.ptp(mesh.xyz, axis=0).max()) or 1.0
     big = float(mesh.magnitude.max()) or 1.0
     return fraction * size / big
 
 
-#: The two viewpoints (elevation, azimuth in degrees): outboard side from above, inboard side from below.
-VIEWS = ((30.0, -150.0), (-25.0, -40.0))
+#: The two viewpoints (elevation, azimuth in degrees) and their names: from outside the disc's rim
+#: (looking in along -x at the calliper bridge) and from the side (along +y: inboard and outboard
+#: parts one above the other, the pads' rocking and bending in z).
+VIEWS = ((15.0, 0.0), (10.0, -90.0))
+VIEW_NAMES = ("from outside the rim (along -x)", "from the side (along +y)")
 
 
-def _mesh_axes(ax, P, mag, elev, azim, vmax, point_size):
-    sc = ax.scatter(P[:, 0], P[:, 1], P[:, 2], c=mag, cmap=MAGNITUDE, vmin=0.0, vmax=vmax, s=point_size, depthshade=False,
-                    linewidths=0)
-    c, half = 0.5 * (P.min(0) + P.max(0)), 0.5 * np.ptp(P, axis=0).max()
-    ax.set_xlim(c[0] - half, c[0] + half)
-    ax.set_ylim(c[1] - half, c[1] + half)
-    ax.set_zlim(c[2] - half, c[2] + half)
-    ax.set_box_aspect((1, 1, 1), zoom=1.3)
-    ax.view_init(elev=elev, azim=azim)
-    ax.set_axis_off()
-    return sc
+class _MeshArtist:
+    """The deformed mesh on a 3-D axes: shaded boundary faces of the hexahedra when known, else the nodes as points."""
+
+    def __init__(self, ax, mesh, elev, azim, point_size, max_points=None):
+        from matplotlib import colormaps
+        from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+        self.mesh, self.scale = mesh, _scale(mesh)
+        mag = mesh.magnitude
+        self.norm = float(mag.max()) or 1.0
+        P, _ = _deformed(mesh, 0.0, self.scale)
+        if mesh.elements is not None:
+            self.faces = boundary_faces(mesh.elements)[0]
+            colour = colormaps[MAGNITUDE](mag[self.faces].mean(axis=1) / self.norm)
+            self.art = Poly3DCollection(P[self.faces], facecolors=colour, edgecolors=(0, 0, 0, 0.25), linewidths=0.1)
+            ax.add_collection3d(self.art)
+        else:
+            self.faces = None
+            self.step = max(1, len(P) // max_points) if max_points else 1  # a light GIF
+            Q = P[::self.step]
+            self.art = ax.scatter(Q[:, 0], Q[:, 1], Q[:, 2], c=mag[::self.step], cmap=MAGNITUDE, vmin=0.0, vmax=self.norm,
+                                  s=point_size, depthshade=False, linewidths=0)
+        c, half = 0.5 * (P.min(0) + P.max(0)), 0.5 * np.ptp(P, axis=0).max()
+        ax.set_xlim(c[0] - half, c[0] + half)
+        ax.set_ylim(c[1] - half, c[1] + half)
+        ax.set_zlim(c[2] - half, c[2] + half)
+        ax.set_box_aspect((1, 1, 1), zoom=1.7)
+        ax.view_init(elev=elev, azim=azim)
+        ax.set_axis_off()
+
+    def mappable(self):
+        """A colour-bar source for |u| from 0 to its largest value."""
+        from matplotlib.cm import ScalarMappable
+        from matplotlib.colors import Normalize
+
+        return ScalarMappable(Normalize(0.0, self.norm), MAGNITUDE)
+
+    def at(self, phase: float):
+        """Move to Re(u e^{i phase})."""
+        P, _ = _deformed(self.mesh, phase, self.scale)
+        if self.faces is not None:
+            self.art.set_verts(P[self.faces])
+        else:
+            Q = P[::self.step]
+            self.art._offsets3d = (Q[:, 0], Q[:, 1], Q[:, 2])
+        return self.art
 
 
 def plot_mesh_field(shape: ModeShape, path, *, point_size: float = 1.5, dpi: int = 100) -> str:
-    """PNG of the stationary (or FE) mesh's nodes deformed by Re u at phase 0, coloured by |u|, from two viewpoints."""
+    """PNG of the stationary (or FE) mesh deformed by Re u at phase 0, coloured by |u|, from two viewpoints.
+
+    The reference brake is drawn as the boundary faces of its hexahedra (each face coloured by
+    the mean |u| of its corners), an imported model as its nodes.
+    """
     mesh = shape.mesh
     if mesh is None:
         raise ParameterError(f"mode {shape.number}: no mesh to draw ({shape.note})")
     plt = _plt()
     fig = plt.figure(figsize=(12, 5.6))
-    scale = _scale(mesh)
-    P, mag = _deformed(mesh, 0.0, scale)
-    vmax = float(mag.max()) or 1.0
-    sc = None
+    art = None
     for k, (elev, azim) in enumerate(VIEWS):
         ax = fig.add_subplot(1, 2, k + 1, projection="3d")
-        sc = _mesh_axes(ax, P, mag, elev, azim, vmax, point_size)
-        ax.set_title(f"elevation {elev:g} deg, azimuth {azim:g} deg", fontsize=9)
-    fig.colorbar(sc, ax=fig.axes, shrink=0.6, label="|u| (relative)")
-    fig.suptitle(f"{mode_title(shape)}\nnodes deformed by Re u (largest drawn as 6 % of the model's size), coloured by |u|",
-                 fontsize=10)
+        art = _MeshArtist(ax, mesh, elev, azim, point_size)
+        ax.set_title(f"{VIEW_NAMES[k]}\nelevation {elev:g} deg, azimuth {azim:g} deg", fontsize=9)
+    fig.colorbar(art.mappable(), ax=fig.axes, shrink=0.6, label="|u| (relative)")
+    what = "faces" if mesh.elements is not None else "nodes"
+    fig.suptitle(f"{mode_title(shape)}\n{what} deformed by Re u at the phase of largest amplitude (largest drawn as 8 % of "
+                 "the model's size), coloured by |u|", fontsize=10)
     _save(fig, path, dpi)
     plt.close(fig)
     return str(path)
 
 
-def animate_mode(shape: ModeShape, path, *, frames: int = 24, fps: int = 12, dpi: int = 60) -> str:
+def animate_mode(shape: ModeShape, path, *, frames: int = 24, fps: int = 12, dpi: int = 70) -> str:
     """Animated GIF over one period: Re(z e^{i phi_k}) of the disc field (and the deformed mesh, when there is one).
 
     Written with matplotlib's animation writer (Pillow). Returns the path.
@@ -184,39 +222,27 @@ def animate_mode(shape: ModeShape, path, *, frames: int = 24, fps: int = 12, dpi
     panels = (d is not None) + (mesh is not None)
     fig = plt.figure(figsize=(5.2 * panels, 4.8))
     phi = phases(frames)
-    artists = []
-    k = 1
+    quad = art = None
     if d is not None:
-        ax = fig.add_subplot(1, panels, k)
-        k += 1
+        ax = fig.add_subplot(1, panels, 1)
         X, Y = _closed_grid(d)
         big = float(np.max(np.abs(d.w), initial=0.0)) or 1.0
         quad = ax.pcolormesh(X, Y, _closed(np.real(d.w)), cmap=SIGNED, vmin=-big, vmax=big, shading="gouraud")
         _pads(ax, shape)
         _finish_axes(ax, d)
         ax.set_title(wave_text(shape), fontsize=8)
-        artists.append(("disc", quad))
     if mesh is not None:
-        ax = fig.add_subplot(1, panels, k, projection="3d")
-        scale = _scale(mesh)
-        P, mag = _deformed(mesh, 0.0, scale)
-        step = max(1, len(P) // 4000)  # a light GIF: at most ~4000 points
-        sc = _mesh_axes(ax, P[::step], mag[::step], *VIEWS[0], float(mag.max()) or 1.0, 1.5)
-        artists.append(("mesh", (sc, scale, step)))
+        ax = fig.add_subplot(1, panels, panels, projection="3d")
+        art = _MeshArtist(ax, mesh, *VIEWS[1], 1.5, max_points=4000)
     fig.suptitle(mode_title(shape), fontsize=8)
 
     def update(i):
         out = []
-        for kind, art in artists:
-            if kind == "disc":
-                art.set_array(_closed(np.real(d.w * np.exp(1j * phi[i]))).ravel())
-                out.append(art)
-            else:
-                sc, scale, step = art
-                P, _ = _deformed(mesh, phi[i], scale)
-                P = P[::step]
-                sc._offsets3d = (P[:, 0], P[:, 1], P[:, 2])
-                out.append(sc)
+        if quad is not None:
+            quad.set_array(_closed(np.real(d.w * np.exp(1j * phi[i]))).ravel())
+            out.append(quad)
+        if art is not None:
+            out.append(art.at(phi[i]))
         return out
 
     anim = FuncAnimation(fig, update, frames=len(phi), blit=False)

@@ -33,6 +33,7 @@ ParaView files in :mod:`squeal.studies.mode_files`.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -124,18 +125,30 @@ class MeshField:
         Complex displacement in x, y, z (the mode's scale).
     component : ndarray of str (n,) or None
         The component of each node (from the DOF table), when known.
+    elements : ndarray of int (n_elements, 8) or None
+        Hexahedra as rows of *node* (corner order of :data:`squeal.stationary.solid.HEX_CORNERS`,
+        VTK's too), when the mesh is known (the reference brake); else the nodes alone.
     """
 
     node: np.ndarray
     xyz: np.ndarray
     u: np.ndarray
     component: np.ndarray | None = None
+    elements: np.ndarray | None = None
 
     def __post_init__(self):
         n = np.size(self.node)
         if np.shape(self.xyz) != (n, 3) or np.shape(self.u) != (n, 3):
             raise ParameterError(f"mesh field: expected xyz and u of shape ({n}, 3) but found {np.shape(self.xyz)} and "
                                  f"{np.shape(self.u)}")
+        if self.elements is not None:
+            e = np.asarray(self.elements)
+            if e.ndim != 2 or e.shape[1] != 8 or (e.size and not 0 <= e.min() <= e.max() < n):
+                raise ParameterError(f"mesh field: elements must be (n_elements, 8) rows of the {n} nodes")
+
+    def scaled(self, factor: complex) -> "MeshField":
+        """The same mesh with u times *factor*."""
+        return MeshField(self.node, self.xyz, self.u * factor, self.component, self.elements)
 
     @property
     def magnitude(self) -> np.ndarray:
@@ -321,18 +334,54 @@ def node_field(nodes, dof_node, dof_direction, values, component=None) -> MeshFi
     return MeshField(ids, xyz, u, comp)
 
 
-def _stationary_field(brake, xc: np.ndarray) -> tuple[MeshField | None, str]:
-    """The stationary displacement of a coupled brake's mode (complex-basis coordinates *xc*), expanded to the mesh."""
+def _stationary_field(brake, xc: np.ndarray, mesh=None) -> tuple[MeshField | None, str]:
+    """The stationary displacement of a coupled brake's mode (complex-basis coordinates *xc*), expanded to the mesh.
+
+    *mesh*: the reference brake's :class:`~squeal.stationary.brake_mesh.BrakeMesh`, whose node
+    indices are the model's node ids: the field then covers every mesh node (the fixed ones at
+    rest) with the hexahedra.
+    """
     st = brake.stationary
     x = brake.T @ xc
     if st.expansion is not None:
         if st.full_dof_node is None:
             return None, f"{st.name}: the reduced model keeps no DOF table of its full mesh: the disc is drawn alone"
         full = st.expansion @ x.real + 1j * (st.expansion @ x.imag)
-        return node_field(st.nodes, st.full_dof_node, st.full_dof_direction, full, st.full_dof_component), ""
-    if np.all(st.dof_node < 0):
+        field = node_field(st.nodes, st.full_dof_node, st.full_dof_direction, full, st.full_dof_component)
+    elif np.all(st.dof_node < 0):
         return None, f"{st.name}: no DOF lies on a node (a reduced model without its expansion): the disc is drawn alone"
-    return node_field(st.nodes, st.dof_node, st.dof_direction, x, st.dof_component), ""
+    else:
+        field = node_field(st.nodes, st.dof_node, st.dof_direction, x, st.dof_component)
+    return (_on_mesh(field, mesh) if mesh is not None else field), ""
+
+
+def _on_mesh(field: MeshField, mesh) -> MeshField:
+    """*field* on every node of the reference brake's *mesh*, with its hexahedra (unchanged if the nodes do not match)."""
+    from ..stationary.brake_mesh import COMPONENTS
+
+    n = mesh.n_nodes
+    if field.node.min() < 0 or field.node.max() >= n or not np.allclose(mesh.xyz[field.node], field.xyz, atol=1e-12):
+        return field
+    u = np.zeros((n, 3), dtype=complex)
+    u[field.node] = field.u
+    component = np.asarray(COMPONENTS, dtype=object)[mesh.node_component]
+    return MeshField(np.arange(n), mesh.xyz.copy(), u, component, np.asarray(mesh.elements))
+
+
+def _reference_mesh(model):
+    """The reference brake's mesh of the model's configuration (None for an imported stationary model)."""
+    st = model.case.config.get("stationary", {}) if model.case is not None else {}
+    if st.get("model", "import") == "import":
+        return None
+    return _brake_mesh(st["mesh"])
+
+
+@functools.lru_cache(maxsize=2)
+def _brake_mesh(density: str):
+    """The reference brake's mesh of a density, built once (about 1 s for the default mesh)."""
+    from ..stationary.brake_mesh import brake_mesh
+
+    return brake_mesh(density)
 
 
 def pad_outlines(brake) -> tuple:
@@ -430,9 +479,8 @@ def mode_shape(model, result, index: int, *, n_r: int = 25, n_theta: int = 180) 
             raise ParameterError(f"mode {index + 1}: nothing to draw: {mesh_note(f'FE brake {fe.name!r}')} (give "
                                  "[fe_brake.output] nodes and dofs)")
         mesh = node_field(fe.nodes, fe.dofs.node, fe.dofs.direction, xi, fe.dofs.component)
-        u = mesh.u * np.exp(1j * _largest_phase(mesh.u))
-        u = u * _normalise(None, u)
-        mesh = MeshField(mesh.node, mesh.xyz, u, mesh.component)
+        mesh = mesh.scaled(np.exp(1j * _largest_phase(mesh.u)))
+        mesh = mesh.scaled(_normalise(None, mesh.u))
         return ModeShape(index + 1, lam, p.mu, p.omega, None, mesh, (), None, "", fe.name)
     brake = model.brake
     cfg = model.case.config["disc"] if model.case is not None else None
@@ -440,14 +488,14 @@ def mode_shape(model, result, index: int, *, n_r: int = 25, n_theta: int = 180) 
     xc = brake.Q @ xi
     direction = 1 if p.omega >= 0 else -1
     disc = disc_field(brake.disc, xc[brake.disc_slice], a, b, n_r=n_r, n_theta=n_theta, direction=direction)
-    mesh, note = _stationary_field(brake, xc)
+    mesh, note = _stationary_field(brake, xc, _reference_mesh(model))
     weight = (np.gradient(disc.r) * disc.r)[:, None]
     factor = np.exp(1j * _largest_phase(disc.w, weight))
     factor *= _normalise(disc.w * factor, None if mesh is None else mesh.u * factor)
     disc = DiscField(disc.r, disc.theta, disc.w * factor, wave_content(disc.r, disc.w * factor, direction),
                      disc.nodal_diameters, disc.direction)
     if mesh is not None:
-        mesh = MeshField(mesh.node, mesh.xyz, mesh.u * factor, mesh.component)
+        mesh = mesh.scaled(factor)
     return ModeShape(index + 1, lam, p.mu, p.omega, disc, mesh, pad_outlines(brake), part, note,
                      getattr(brake.stationary, "name", "brake"))
 
