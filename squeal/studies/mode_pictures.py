@@ -130,17 +130,28 @@ def _scale(mesh, fraction: float = 0.08) -> float:
     return fraction * size / big
 
 
-#: The two viewpoints (elevation, azimuth in degrees) and their names: from outside the disc's rim
-#: (looking in along -x at the calliper bridge) and from the side (along +y: inboard and outboard
-#: parts one above the other, the pads' rocking and bending in z).
-VIEWS = ((15.0, 0.0), (10.0, -90.0))
-VIEW_NAMES = ("from outside the rim (along -x)", "from the side (along +y)")
+#: The two views: (elevation, azimuth in degrees, components drawn or None for all, name). The
+#: whole model from outside the disc's rim (looking in along -x at the calliper bridge), and the
+#: pads with their back plates alone (the calliper, carrier, pins and piston left out), seen from
+#: the side: whether the pads rock or bend. A model without those component names shows every
+#: node in both.
+PAD_PARTS = ("pad_inboard", "pad_outboard", "backplate_inboard", "backplate_outboard")
+VIEWS = ((15.0, 0.0, None, "the whole model, from outside the rim"),
+         (20.0, -60.0, PAD_PARTS, "the pads and back plates alone"))
+
+
+def _parts(mesh, only) -> np.ndarray | None:
+    """Nodes of the components *only* (None: every node, also when the mesh names none of them)."""
+    if only is None or mesh.component is None:
+        return None
+    keep = np.isin(mesh.component.astype(str), only)
+    return keep if keep.any() else None
 
 
 class _MeshArtist:
     """The deformed mesh on a 3-D axes: shaded boundary faces of the hexahedra when known, else the nodes as points."""
 
-    def __init__(self, ax, mesh, elev, azim, point_size, max_points=None):
+    def __init__(self, ax, mesh, elev, azim, point_size, max_points=None, only=None):
         from matplotlib import colormaps
         from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
@@ -148,17 +159,22 @@ class _MeshArtist:
         mag = mesh.magnitude
         self.norm = float(mag.max()) or 1.0
         P, _ = _deformed(mesh, 0.0, self.scale)
+        keep = _parts(mesh, only)
         if mesh.elements is not None:
             self.faces = boundary_faces(mesh.elements)[0]
+            if keep is not None:
+                self.faces = self.faces[keep[self.faces].all(axis=1)]
             colour = colormaps[MAGNITUDE](mag[self.faces].mean(axis=1) / self.norm)
             self.art = Poly3DCollection(P[self.faces], facecolors=colour, edgecolors=(0, 0, 0, 0.25), linewidths=0.1)
             ax.add_collection3d(self.art)
         else:
             self.faces = None
-            self.step = max(1, len(P) // max_points) if max_points else 1  # a light GIF
-            Q = P[::self.step]
-            self.art = ax.scatter(Q[:, 0], Q[:, 1], Q[:, 2], c=mag[::self.step], cmap=MAGNITUDE, vmin=0.0, vmax=self.norm,
+            self.rows = np.arange(len(P)) if keep is None else np.flatnonzero(keep)
+            self.rows = self.rows[::max(1, len(self.rows) // max_points) if max_points else 1]  # a light GIF
+            Q = P[self.rows]
+            self.art = ax.scatter(Q[:, 0], Q[:, 1], Q[:, 2], c=mag[self.rows], cmap=MAGNITUDE, vmin=0.0, vmax=self.norm,
                                   s=point_size, depthshade=False, linewidths=0)
+        P = P[np.unique(self.faces)] if self.faces is not None else P[self.rows]
         c, half = 0.5 * (P.min(0) + P.max(0)), 0.5 * np.ptp(P, axis=0).max()
         ax.set_xlim(c[0] - half, c[0] + half)
         ax.set_ylim(c[1] - half, c[1] + half)
@@ -180,13 +196,13 @@ class _MeshArtist:
         if self.faces is not None:
             self.art.set_verts(P[self.faces])
         else:
-            Q = P[::self.step]
+            Q = P[self.rows]
             self.art._offsets3d = (Q[:, 0], Q[:, 1], Q[:, 2])
         return self.art
 
 
 def plot_mesh_field(shape: ModeShape, path, *, point_size: float = 1.5, dpi: int = 100) -> str:
-    """PNG of the stationary (or FE) mesh deformed by Re u at phase 0, coloured by |u|, from two viewpoints.
+    """PNG of the stationary (or FE) mesh deformed by Re u at phase 0, coloured by |u|, in two views (:data:`VIEWS`).
 
     The reference brake is drawn as the boundary faces of its hexahedra (each face coloured by
     the mean |u| of its corners), an imported model as its nodes.
@@ -197,10 +213,11 @@ def plot_mesh_field(shape: ModeShape, path, *, point_size: float = 1.5, dpi: int
     plt = _plt()
     fig = plt.figure(figsize=(12, 5.6))
     art = None
-    for k, (elev, azim) in enumerate(VIEWS):
+    for k, (elev, azim, only, name) in enumerate(VIEWS):
         ax = fig.add_subplot(1, 2, k + 1, projection="3d")
-        art = _MeshArtist(ax, mesh, elev, azim, point_size)
-        ax.set_title(f"{VIEW_NAMES[k]}\nelevation {elev:g} deg, azimuth {azim:g} deg", fontsize=9)
+        art = _MeshArtist(ax, mesh, elev, azim, point_size, only=only)
+        ax.set_title(f"{name if _parts(mesh, only) is not None or only is None else 'every node'}\n"
+                     f"elevation {elev:g} deg, azimuth {azim:g} deg", fontsize=9)
     fig.colorbar(art.mappable(), ax=fig.axes, shrink=0.6, label="|u| (relative)")
     what = "faces" if mesh.elements is not None else "nodes"
     fig.suptitle(f"{mode_title(shape)}\n{what} deformed by Re u at the phase of largest amplitude (largest drawn as 8 % of "
@@ -233,7 +250,8 @@ def animate_mode(shape: ModeShape, path, *, frames: int = 24, fps: int = 12, dpi
         ax.set_title(wave_text(shape), fontsize=8)
     if mesh is not None:
         ax = fig.add_subplot(1, panels, panels, projection="3d")
-        art = _MeshArtist(ax, mesh, *VIEWS[1], 1.5, max_points=4000)
+        elev, azim, only, _ = VIEWS[1]
+        art = _MeshArtist(ax, mesh, elev, azim, 1.5, max_points=4000, only=only)
     fig.suptitle(mode_title(shape), fontsize=8)
 
     def update(i):
