@@ -48,14 +48,9 @@ def test_nodal_diameters_read_off_the_field_are_the_participation_ones(default):
         assert shape.mesh.elements.shape[0] > 1000 and shape.pads  # the reference brake's hexahedra, the pad outlines
 
 
-def _ring(l, n=72):
-    th = 2 * np.pi * np.arange(n) / n
-    return np.linspace(0.05, 0.13, 5), th
-
-
 def test_travelling_and_standing_waves():
     """e^{i l theta}: one wave only (ratio 0 or inf, by its sense against the disc's); cos l theta: ratio 1."""
-    r, th = _ring(3)
+    r, th = np.linspace(0.05, 0.13, 5), 2 * np.pi * np.arange(72) / 72
     R = r[:, None]
     for l, omega_sign, expect in ((3, 1, 0.0), (-3, 1, np.inf), (3, -1, np.inf), (-3, -1, 0.0)):
         w = R * np.exp(1j * l * th)[None, :]
@@ -65,6 +60,9 @@ def test_travelling_and_standing_waves():
     wc = wave_content(r, w)
     assert abs(wc.ratio - 1) < 1e-12  # measured 2e-16: both waves from the same FFT bins' rounding
     assert count_nodal_diameters(r, np.real(w)) == 3
+    w0 = R * np.ones_like(th)[None, :] * (1 + 1j)  # no nodal diameter: standing
+    wc = wave_content(r, w0)
+    assert wc.dominant == 0 and wc.ratio == 1 and count_nodal_diameters(r, np.real(w0)) == 0
 
 
 def test_the_forward_wave_moves_with_the_disc(default):

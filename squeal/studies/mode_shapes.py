@@ -62,7 +62,8 @@ class WaveContent:
     dominant : int
         The family L = |l| of largest amplitude (both signs together).
     forward, backward : float
-        Amplitude of the wave travelling with the disc's rotation, and against it, in family L.
+        Amplitude of the wave travelling with the disc's rotation, and against it, in family L
+        (for L = 0 both are the amplitude of l = 0: a standing field).
     """
 
     l: np.ndarray
@@ -233,7 +234,8 @@ def wave_content(r: np.ndarray, w: np.ndarray, direction: int = 1) -> WaveConten
     big = max(fam, key=lambda k: (fam[k], -k))
     at = {int(li): a for li, a in zip(l, amp)}
     d = 1 if direction >= 0 else -1
-    forward, backward = (at.get(-d * big, 0.0), at.get(d * big, 0.0)) if big else (0.0, at.get(0, 0.0))
+    # l = 0 (no nodal diameter) travels neither way: both waves are its amplitude (ratio 1)
+    forward, backward = (at.get(-d * big, 0.0), at.get(d * big, 0.0)) if big else (at.get(0, 0.0), at.get(0, 0.0))
     order = np.argsort(l)
     return WaveContent(l[order], amp[order], big, float(forward), float(backward))
 
@@ -411,11 +413,10 @@ def mesh_note(what: str) -> str:
 
 # ------------------------------------------------------------------ the mode chosen
 
-def mode_list(spectrum, limit: int | None = None) -> str:
+def mode_list(spectrum) -> str:
     """The modes as ``1: 512.3 Hz, 2: 885.7 Hz (unstable), ...`` (for a refusal)."""
     f, u = spectrum.frequency_hz, spectrum.unstable_mask()
-    items = [f"{i + 1}: {f[i]:.1f} Hz" + (" (unstable)" if u[i] else "") for i in range(len(spectrum))]
-    return ", ".join(items if limit is None or len(items) <= limit else items[:limit] + ["..."])
+    return ", ".join(f"{i + 1}: {f[i]:.1f} Hz" + (" (unstable)" if u[i] else "") for i in range(len(spectrum)))
 
 
 def select_mode(spectrum, mode: int | None = None, frequency_hz: float | None = None, tolerance: float = 0.01) -> int:
