@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg
+import scipy.optimize
 
 __all__ = ["combine", "distinct", "in_region", "nearest_ritz", "ritz_pairs", "present", "rqi", "size_classes", "snapshot_order", "solve_modes",
            "solve_padded", "starts", "unit_coordinates"]
@@ -120,8 +121,6 @@ def rqi(M, D, K, lam, x, iterations: int, norms=None):
 def ritz_pairs(M, D, K, anchors):
     """The Ritz values of one block assigned one-to-one to *anchors* (the smallest total distance) by a
     dense eigen solve, with their right and left vectors: (lam (k,), X (k, m), Y (k, m))."""
-    import scipy.optimize
-
     m = M.shape[0]
     A = np.block([[np.zeros((m, m)), np.eye(m)], [-np.linalg.solve(M, K), -np.linalg.solve(M, D)]])
     ritz, Z = np.linalg.eig(A)

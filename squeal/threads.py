@@ -28,9 +28,10 @@ import contextlib
 import os
 from dataclasses import dataclass
 
+import numpy  # noqa: F401  (loaded here so that threadpoolctl finds and limits numpy's and scipy's BLAS)
+import scipy.linalg  # noqa: F401
+
 from .errors import ParameterError
-import numpy
-import scipy.linalg
 
 __all__ = ["ENV", "BLAS_ENV", "DEFAULT_THREADS", "ThreadSetting", "parse_threads", "resolve", "configure", "current",
            "worker_env", "blas_info", "limit"]

@@ -25,11 +25,9 @@ import scipy.sparse.linalg as spla
 from fmu.bench import bench_fmu as run_fmu
 from transient import benchmark_expm, verify
 from ..core.minimal import two_dof, two_dof_threshold
-from ..core.eigen import spectrum
 from ..studies.propensity import DaskExecutor, LocalExecutor, SerialExecutor, brake_evaluator, run_propensity, spec_from_config
 from ..disc import AnnularPlate, InnerEdge
 from ..disc.axisymmetric import KINDS, TopHatDisc
-from ..core.eigen import solve_standard, spectrum
 from ..threads import DEFAULT_THREADS, current
 
 # The eigen benchmark's model is built once per process and shared.
