@@ -6,10 +6,10 @@ noise; :func:`write_case` writes the CSV (and the base model's TOML). The rig ne
 (:mod:`squeal.disc.mindlin`, :mod:`squeal.disc.inplane`).
 """
 
-from .cases import EFFECTS, RigCase, generate_case, write_case
+from .cases import EFFECTS, VARIANTS, RigCase, generate_case, write_case
 from .measure import Noise, Row, observe, to_csv
-from .ritz import AsymmetricDisc, PointMass, RitzModes, RitzPlate
+from .ritz import AsymmetricDisc, HarmonicDisc, PointMass, RitzModes, RitzPlate
 from .rotating import CentrifugalPrestress
 
-__all__ = ["EFFECTS", "RigCase", "generate_case", "write_case", "Noise", "Row", "observe", "to_csv",
-           "AsymmetricDisc", "PointMass", "RitzModes", "RitzPlate", "CentrifugalPrestress"]
+__all__ = ["EFFECTS", "VARIANTS", "RigCase", "generate_case", "write_case", "Noise", "Row", "observe", "to_csv",
+           "AsymmetricDisc", "HarmonicDisc", "PointMass", "RitzModes", "RitzPlate", "CentrifugalPrestress"]

@@ -13,6 +13,10 @@ Effects (``EFFECTS``):
     :class:`~squeal.bench.rig.ritz.RitzPlate`. Assembly modal test (``kind="assembly"``): the coarse
     reference brake as the base model builds it (pad modulus 8 GPa, damping ratio 0.001).
 ``hub_flexibility``
+    Variant ``two_spring``: the rig's Ritz plate on both inner-edge springs, k_w (translational,
+    N/m^2) and k_phi (rotational, N/rad) drawn log-uniformly in [3e8, 3e10] and [2e5, 2e7],
+    redrawn until the (0,0)-(0,2) modes move by 5-35 % (a hub soft in translation as well as in
+    rotation). Variant ``solid`` (the default):
     The disc bolted to a flexible hub: the axisymmetric solid of the paper's annulus with its
     inner face on distributed radial and axial springs (:class:`~squeal.disc.axisymmetric.HubSupport`).
     To compare fairly with a thin-plate base, the *hub effect* is isolated from the solid's own
@@ -26,8 +30,22 @@ Effects (``EFFECTS``):
     Ritz out-of-plane modes plus 3-6 in-plane modes (radial and tangential families) of the solid
     annulus in the observed band, as a modal test sees them; some carry a nodal-diameter label.
 ``disc_asymmetry``
-    1-3 balancing masses (total 8-40 g, 1-6 per mille of the disc mass) near the outer edge:
-    :class:`~squeal.bench.rig.ritz.AsymmetricDisc`; every doublet splits.
+    Variant ``masses`` (the default): 1-3 balancing masses (total 8-40 g, 1-6 per mille of the
+    disc mass) near the outer edge: :class:`~squeal.bench.rig.ritz.AsymmetricDisc`; every doublet
+    splits. Variant ``harmonic``: a circumferential density variation with one harmonic of order
+    2l per family l = 1..9, its amplitude drawn for a split of 0.4-1.2 % (``eps_2l = 2 x split``,
+    first order) and its phase at random, and a mean harmonic eps_0 in +-1 %
+    (:class:`~squeal.bench.rig.ritz.HarmonicDisc`, a Rayleigh-Ritz solve: no perturbation theory);
+    every doublet splits differently (what thickness variation, vanes or a balancing pattern do).
+``mixed``
+    Two effects at once: the two-spring hub and the harmonic asymmetry on one Ritz plate (the
+    harmonic disc built on the plate with both springs). Truth ``effects``: both names.
+``outside``
+    Outside every family of the diagnosis: the clamped Ritz plate with every nodal-diameter
+    family shifted by its own amount (both members of a doublet alike), drawn normally with a
+    1.5 % standard deviation (what local geometry a plate does not have, such as drilled vents or
+    a hat, does family by family). No effect of the library represents it: the diagnosis must not
+    call it explained.
 ``pad_stiffness``
     Assembly modal test (Omega = 0, mu = 0) of a reference brake rebuilt with a friction-material
     modulus drawn log-uniformly in 0.6-0.87 or 1.15-1.5 times 8 GPa (through the build, not the
@@ -71,7 +89,7 @@ import numpy as np
 from ...errors import ParameterError, nearest
 from ...io import atomic_write
 from .measure import Noise, Row, observe, to_csv
-from .ritz import AsymmetricDisc, PointMass, RitzPlate
+from .ritz import AsymmetricDisc, HarmonicDisc, PointMass, RitzPlate
 from ...disc.axisymmetric import HubSupport, TopHatDisc
 from ...model.build import solve_point
 from .friction import rig_brake
@@ -79,10 +97,13 @@ from .friction import squeal_rows
 from .rotating import spinning_squeal_rows
 from .rotating import stiffening
 
-__all__ = ["EFFECTS", "RigCase", "generate_case", "write_case", "PAPER_DISC", "BASE_PAD_MODULUS", "BASE_DAMPING_RATIO"]
+__all__ = ["EFFECTS", "VARIANTS", "RigCase", "generate_case", "write_case", "PAPER_DISC", "BASE_PAD_MODULUS", "BASE_DAMPING_RATIO"]
 
 EFFECTS = ("none", "hub_flexibility", "transverse_shear", "in_plane_modes", "disc_asymmetry", "pad_stiffness", "damping",
-           "friction_velocity_slope", "gyroscopic")
+           "friction_velocity_slope", "gyroscopic", "mixed", "outside")
+
+#: Variants of a truth (the first is the default).
+VARIANTS = {"hub_flexibility": ("solid", "two_spring"), "disc_asymmetry": ("masses", "harmonic")}
 
 #: The paper's disc (section 6): a, b, h (m), E (Pa), nu, rho (kg/m^3).
 PAPER_DISC = dict(inner_radius=0.045, outer_radius=0.133, thickness=0.012, youngs_modulus=1.2e11,
@@ -270,6 +291,73 @@ def _asymmetry(rng, size):
     return freqs, split, params
 
 
+def _two_spring_plate(rng, size):
+    """The Ritz plate on two drawn inner-edge springs, and the springs."""
+    clamped = _ritz()
+    for _ in range(100):
+        if size is None:
+            kw = 10 ** rng.uniform(math.log10(3e8), math.log10(3e10))
+            kp = 10 ** rng.uniform(math.log10(2e5), math.log10(2e7))
+        else:  # 0: the stiffest hub of the range, 1 the softest
+            kw, kp = 10 ** (math.log10(3e10) - 2 * size), 10 ** (math.log10(2e7) - 2 * size)
+        plate = RitzPlate(**PAPER_DISC, k_w=kw, k_phi=kp)
+        m = plate.modes(0, _N_MAX)
+        f = {(int(k), int(n)): float(v) for k, n, v in zip(m.k, m.n, m.frequency_hz)}
+        shifts = [1 - f[(0, n)] / clamped[(0, n)] for n in range(3)]
+        if size is not None or (0.05 <= min(shifts) and max(shifts) <= 0.35):
+            break
+    return plate, f, {"k_w": kw, "k_phi": kp, "shift_0_0": shifts[0], "shift_0_1": shifts[1], "shift_0_2": shifts[2]}
+
+
+def _hub_two_spring(rng, size):
+    _, freqs, params = _two_spring_plate(rng, size)
+    return freqs, None, params
+
+
+def _harmonics(rng, size):
+    """Harmonics (order, eps, phase): order 2l per family l = 1..N for a split of 0.4-1.2 %, and eps_0 in +-1 %."""
+    out = []
+    for l in range(1, _N_MAX + 1):
+        split = float(rng.uniform(0.004, 0.012)) if size is None else 0.004 + 0.008 * float(size)
+        out.append((2 * l, 2.0 * split, float(rng.uniform(0, 2 * math.pi))))
+    out.append((0, float(rng.uniform(-0.01, 0.01)), 0.0))
+    return tuple(out)
+
+
+def _split_rows(k, n, f):
+    freqs, split = {}, {}
+    for key in sorted(set(zip(k.tolist(), n.tolist()))):
+        fk = np.sort(f[(k == key[0]) & (n == key[1])])
+        freqs[key] = float(fk.mean())
+        if key[1] > 0 and fk.size == 2:
+            split[key] = (float(fk[0]), float(fk[1]))
+    return freqs, split
+
+
+def _harmonic_asymmetry(rng, size, plate=None):
+    plate = RitzPlate(**PAPER_DISC) if plate is None else plate
+    h = _harmonics(rng, size)
+    freqs, split = _split_rows(*HarmonicDisc(plate, h).modes(0, _N_MAX))
+    rel = {key: (b - a) / (0.5 * (a + b)) for key, (a, b) in split.items()}
+    params = {"harmonics": [list(t) for t in h], "eps_0": h[-1][1],
+              "splits": {str(key[1]): float(v) for key, v in rel.items()}, "mean_relative_split": float(np.mean(list(rel.values())))}
+    return freqs, split, params
+
+
+def _mixed(rng, size):
+    plate, _, hub = _two_spring_plate(rng, size)
+    freqs, split, asym = _harmonic_asymmetry(rng, size, plate)
+    return freqs, split, {"effects": ["hub_flexibility", "disc_asymmetry"], **hub, **asym}
+
+
+def _outside(rng, size):
+    base = _ritz()
+    sd = 0.015 if size is None else 0.03 * float(size)
+    shift = {n: float(sd * rng.standard_normal()) for n in range(_N_MAX + 1)}
+    freqs = {key: f * (1.0 + shift[key[1]]) for key, f in base.items()}
+    return freqs, None, {"family_shifts": {str(n): v for n, v in shift.items()}, "standard_deviation": sd}
+
+
 # ----------------------------------------------------------------------------- brake truths
 @functools.cache
 def _assembly_truth(pad_modulus: float, damping_ratio: float) -> tuple:
@@ -353,7 +441,7 @@ def _damping(rng, size):
 
 # ----------------------------------------------------------------------------- the generator
 def generate_case(effect: str, rng: np.random.Generator, *, size: float | None = None, noise: Noise | None = None,
-                  kind: str | None = None, squeal_modes: int = 12) -> RigCase:
+                  kind: str | None = None, squeal_modes: int = 12, variant: str | None = None) -> RigCase:
     """One blind case of *effect* with its size drawn from *rng* (or set by *size*).
 
     Parameters
@@ -373,6 +461,8 @@ def generate_case(effect: str, rng: np.random.Generator, *, size: float | None =
     squeal_modes : int
         Squeal tests: the most unstable modes integrated (and reported) per test condition, the
         fastest-growing first; fewer is quicker (e.g. for tests).
+    variant : str, optional
+        The variant of a truth with several (:data:`VARIANTS`; default: the first).
     """
     if effect not in EFFECTS:
         raise ParameterError(f"effect '{effect}' is not one of {list(EFFECTS)}{nearest(effect, EFFECTS)}")
@@ -383,6 +473,11 @@ def generate_case(effect: str, rng: np.random.Generator, *, size: float | None =
         lo = -1.0 if effect in ("pad_stiffness", "friction_velocity_slope") else 0.0
         if not (math.isfinite(size) and lo <= size <= 1.0):
             raise ParameterError(f"size must lie in [{lo:g}, 1] for effect '{effect}' but found {size}")
+    choices = VARIANTS.get(effect, (None,))
+    if variant is not None and variant not in choices:
+        raise ParameterError(f"variant must be one of {list(c for c in choices if c)} for effect '{effect}' but found "
+                             f"'{variant}'{nearest(variant, [c for c in choices if c])}")
+    variant = variant or choices[0]
     noise = Noise() if noise is None else noise
     config = _disc_config()
     if effect == "none":
@@ -409,11 +504,17 @@ def generate_case(effect: str, rng: np.random.Generator, *, size: float | None =
         freqs, extra, params = _in_plane(rng, size)
         rows = sorted(_disc_rows(freqs, rng) + extra, key=lambda r: r.frequency_hz)
     elif effect == "hub_flexibility":
-        freqs, _, params = _hub(rng, size)
+        freqs, _, params = (_hub_two_spring if variant == "two_spring" else _hub)(rng, size)
         rows = _disc_rows(freqs, rng)
-    else:  # disc_asymmetry
-        freqs, split, params = _asymmetry(rng, size)
+    elif effect == "outside":
+        freqs, _, params = _outside(rng, size)
+        rows = _disc_rows(freqs, rng)
+    else:  # disc_asymmetry, mixed
+        freqs, split, params = (_mixed if effect == "mixed" else
+                                _harmonic_asymmetry if variant == "harmonic" else _asymmetry)(rng, size)
         rows = _disc_rows(freqs, rng, split=split)
+    if variant is not None:
+        params = {"variant": variant, **params}
     if not rows:
         raise ParameterError(f"the {effect} case drawn has no observation (no mode to report)")
     measured, info = observe(rows, rng, noise)
@@ -422,7 +523,10 @@ def generate_case(effect: str, rng: np.random.Generator, *, size: float | None =
     comments = [f"virtual rig: {test}; {len(measured)} rows; frequency scatter {100 * info['scatter']:.2f} % "
                 "(one sigma, stated per row as uncertainty_hz)"]
     info["rows"] = len(measured)
-    return RigCase(to_csv(measured, comments), config, {"effect": effect, "parameters": params}, info)
+    truth = {"effect": effect, "parameters": params}
+    if effect == "mixed":
+        truth["effects"] = list(params["effects"])
+    return RigCase(to_csv(measured, comments), config, truth, info)
 
 
 def write_case(case: RigCase, directory: str | Path, name: str = "case") -> dict:

@@ -36,7 +36,7 @@ from ...errors import ParameterError
 from .legendre import legendre_table
 from .rotating import CentrifugalPrestress, geometric_stiffness
 
-__all__ = ["RitzPlate", "RitzModes", "AsymmetricDisc", "PointMass"]
+__all__ = ["RitzPlate", "RitzModes", "AsymmetricDisc", "PointMass", "HarmonicDisc"]
 
 _SHIFT = 1.0e4  # rad^2/s^2 (~16 Hz): shift of the inverted eigenproblem
 
@@ -285,5 +285,65 @@ class AsymmetricDisc:
         dom = np.argmax(np.abs(vec), axis=0)
         k = np.array([cols[d][0] for d in dom])
         n = np.array([cols[d][1] for d in dom])
+        keep = (k <= max_nodal_circles) & (n <= max_nodal_diameters)
+        return k[keep], n[keep], np.sqrt(np.clip(w2[keep], 0.0, None)) / (2 * math.pi)
+
+
+@dataclass(frozen=True)
+class HarmonicDisc:
+    """The Ritz plate with a circumferential density variation ``rho(theta) = rho0 (1 + sum_n eps_n cos n (theta - theta_n))``.
+
+    Rayleigh-Ritz on the basis of the symmetric plate's modes ``W_kn(r) cos n theta`` and
+    ``W_kn(r) sin n theta`` (mass-normalised), exactly as :class:`AsymmetricDisc` does for point
+    masses: ``K = diag(omega_kn^2)``, ``M = I + dM`` with
+    ``dM_ij = [rho h int W_i W_j r dr] [int eps(theta) t_i(theta) t_j(theta) dtheta]`` (the variation
+    is uniform in r), both integrals by quadrature (Gauss-Legendre in r, the trapezoidal rule in
+    theta, exact for these trigonometric polynomials). No perturbation theory: every coupling
+    the harmonics make between families is kept.
+
+    Parameters
+    ----------
+    plate : RitzPlate
+    harmonics : tuple of (order n, amplitude eps_n, phase theta_n in rad)
+    """
+
+    plate: RitzPlate
+    harmonics: tuple = ()
+    basis_circles: int = 2
+    basis_diameters: int = 16
+
+    def __post_init__(self):
+        for h in self.harmonics:
+            if len(h) != 3 or int(h[0]) != h[0] or h[0] < 0 or not abs(h[1]) < 0.5:
+                raise ParameterError(f"harmonics: expected (order >= 0, |eps| < 0.5, phase) but found {h}")
+
+    def modes(self, max_nodal_circles: int = 0, max_nodal_diameters: int = 9):
+        """(k, n, frequency_hz) arrays of the modes with labels k <= K, n <= N, ascending."""
+        p = self.plate
+        sym = p.modes(max(self.basis_circles, max_nodal_circles), max(self.basis_diameters, max_nodal_diameters + 4))
+        cols = []
+        for i in range(len(sym)):
+            cols.append((i, "cos"))
+            if sym.n[i] > 0:
+                cols.append((i, "sin"))
+        x, wx = npleg.leggauss(80)
+        r = p.inner_radius + 0.5 * (p.outer_radius - p.inner_radius) * (x + 1)
+        wr = wx * 0.5 * (p.outer_radius - p.inner_radius) * r
+        W = sym.radial(r)  # (modes, radii), mass-normalised over the full disc
+        radial = p.density * p.thickness * (W * wr) @ W.T
+        nt = 512
+        th = 2 * math.pi * np.arange(nt) / nt
+        eps = np.zeros(nt)
+        for n, e, ph in self.harmonics:
+            eps += e * np.cos(n * (th - ph))
+        T = np.array([np.cos(sym.n[i] * th) if t == "cos" else np.sin(sym.n[i] * th) for i, t in cols])
+        ang = (T * eps * (2 * math.pi / nt)) @ T.T
+        idx = np.array([i for i, _ in cols])
+        M = np.eye(len(cols)) + radial[np.ix_(idx, idx)] * ang
+        K = np.diag(sym.omega[idx] ** 2)
+        w2, vec = scipy.linalg.eigh(K, M)
+        dom = np.argmax(np.abs(vec), axis=0)
+        k = sym.k[idx[dom]]
+        n = sym.n[idx[dom]]
         keep = (k <= max_nodal_circles) & (n <= max_nodal_diameters)
         return k[keep], n[keep], np.sqrt(np.clip(w2[keep], 0.0, None)) / (2 * math.pi)

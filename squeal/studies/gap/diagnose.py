@@ -42,6 +42,7 @@ changes it, on a table of half the points, since its spectra are new).
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from collections import OrderedDict
@@ -59,12 +60,16 @@ from .pairing import DEFAULT_CAP, SIGMA_ABS, SIGMA_REL, UNCERTAINTY_FLOOR, Pairi
 from .report import result_json
 from .where import squeal_scores, unmatched, where_groups
 
-__all__ = ["SIGMA_REL", "Evaluation", "EffectResult", "DiagnosisResult", "diagnose", "evaluate"]
+__all__ = ["SIGMA_REL", "Evaluation", "EffectResult", "DiagnosisResult", "diagnose", "evaluate", "verdict_of", "noise_level"]
 
 #: Held-out weighted chi-square drop an effect must exceed (3 sigma for one parameter).
 HELDOUT_CHI2_DROP = 9.0
-#: AICc drop an effect must exceed.
+#: AICc drop an effect must exceed (and a component added to a fit).
 IC_DROP = 2.0
+#: AICc drop (stated uncertainties) a component must bring to join a fit of a multi-component effect.
+COMPONENT_IC_DROP = 0.0
+#: A remaining held-out gap at most this many times the noise level counts as explained.
+VERDICT_NOISE_FACTOR = 2.0
 _GRID = 41
 
 
@@ -135,12 +140,17 @@ class EffectResult:
     Attributes
     ----------
     name, level : str
-    parameter, unit : str
-    value, stderr : float
-        Full-data fit and its standard error (parameter unit); stderr NaN at a bound.
-    x, x_stderr : float
-        The same in the transformed coordinate (log10 for log parameters).
-    log : bool
+    names, units : tuple of str
+        The components of the effect's parameter vector.
+    values, stderrs : tuple of float
+        Full-data fit of every component and its standard error (parameter unit); stderr NaN at a
+        bound or for a component the fit did not use (held at its absent value).
+    xs, x_stderrs : tuple of float
+        The same in the transformed coordinates (log10 for log parameters).
+    logs : tuple of bool
+    used : tuple of str
+        The components the full-data fit uses (not at their absent values): the parameters the
+        AICc counts.
     heldout_gap_before, heldout_gap_after : float
     shrink : float
         1 - after / before.
@@ -153,22 +163,27 @@ class EffectResult:
     gap_after : float
         Gap of all rows at the full-data fit.
     at_bound, at_absent : bool
+        A used component at a bound of its range; no component used (the fit is the base model).
     sensitivity_share : float
         Share of the base residual's squared norm along the effect's change of the residuals
         (absent -> fitted), over rows paired in both: 1 means the effect's signature is exactly
         the residual pattern.
-    fold_values : tuple of float
+    fold_values : tuple of dict
+        Per fold: {component: value} of the components that fold's fit used.
+    note : str
+        The effect's sentence on the components used (e.g. the harmonic orders an asymmetry needed).
     """
 
     name: str
     level: str
-    parameter: str
-    unit: str
-    value: float
-    stderr: float
-    x: float
-    x_stderr: float
-    log: bool
+    names: tuple
+    units: tuple
+    values: tuple
+    stderrs: tuple
+    xs: tuple
+    x_stderrs: tuple
+    logs: tuple
+    used: tuple
     heldout_gap_before: float
     heldout_gap_after: float
     shrink: float
@@ -181,22 +196,65 @@ class EffectResult:
     sensitivity_share: float
     fold_values: tuple = ()
     reason: str = ""
+    note: str = ""
+
+    def _main(self) -> int:
+        return self.names.index(self.used[0]) if self.used else 0
+
+    @property
+    def parameter(self) -> str:
+        """The first component used (the first component when none is)."""
+        return self.names[self._main()]
+
+    @property
+    def value(self) -> float:
+        return self.values[self._main()]
+
+    @property
+    def stderr(self) -> float:
+        return self.stderrs[self._main()]
+
+    @property
+    def unit(self) -> str:
+        return self.units[self._main()]
+
+    @property
+    def x(self) -> np.ndarray:
+        """The full transformed vector of the full-data fit (what a second effect is fitted on top of)."""
+        return np.array(self.xs)
 
     @property
     def parameters(self) -> dict:
-        """{parameter name: (value, standard error)} in the parameter's unit."""
-        return {self.parameter: (self.value, self.stderr)}
+        """{component: (value, standard error)} in the parameter's unit, of the components used (the first when none is)."""
+        idx = [self.names.index(u) for u in self.used] or [0]
+        return {self.names[i]: (self.values[i], self.stderrs[i]) for i in idx}
+
+    def describe(self, stderr: bool = True) -> str:
+        """The fitted components as text, e.g. ``rotational_stiffness = 2.4e+06 +- 5e+04 N/rad``."""
+        out = []
+        for name, (v, se) in self.parameters.items():
+            u = self.units[self.names.index(name)]
+            out.append(f"{name} = {v:.4g}" + (f" +- {se:.2g}" if stderr and np.isfinite(se) else "") + f" {u}")
+        if not self.used:
+            out = [f"{out[0]} (absent)"]
+        return ", ".join(out)
 
     def to_json(self) -> dict:
+        comps = {}
+        for i, name in enumerate(self.names):
+            if name not in self.used and i != (0 if not self.used else -1):
+                continue
+            comps[name] = {"value": self.values[i], "stderr": self.stderrs[i], "unit": self.units[i],
+                           "used": name in self.used,
+                           **({"log10_value": self.xs[i], "log10_stderr": self.x_stderrs[i]} if self.logs[i] else {})}
         return {
-            "name": self.name, "level": self.level,
-            "parameters": {self.parameter: {"value": self.value, "stderr": self.stderr, "unit": self.unit,
-                                            **({"log10_value": self.x, "log10_stderr": self.x_stderr} if self.log else {})}},
+            "name": self.name, "level": self.level, "parameters": comps, "used": list(self.used),
+            "absent": [n for n in self.names if n not in self.used], "note": self.note,
             "heldout_gap_before": self.heldout_gap_before, "heldout_gap_after": self.heldout_gap_after,
             "shrink": self.shrink, "criterion_delta_aicc": self.criterion, "heldout_chi2_drop": self.heldout_chi2_drop,
             "significant": self.significant, "gap_after_full_fit": self.gap_after, "at_bound": self.at_bound,
             "at_absent": self.at_absent, "sensitivity_share": self.sensitivity_share,
-            "fold_values": list(self.fold_values), "reason": self.reason,
+            "fold_values": [dict(f) for f in self.fold_values], "reason": self.reason,
         }
 
 
@@ -228,6 +286,11 @@ class DiagnosisResult:
         Times (s), row and fold counts, notes.
     after_both_gap : float or None
         Held-out gap with the winner and the second effect.
+    verdict : dict
+        What is left of the gap (:func:`_verdict`): ``verdict`` (``explained``, ``partly explained``,
+        ``unexplained`` or ``no gap``), ``remaining_gap``, ``noise_level``, ``explained_fraction``,
+        ``effects`` (the winner, and the second effect when it beats noise on top of it) and
+        ``carried_by`` (the groups that still carry the remaining residual).
     """
 
     diagnosis: str
@@ -244,6 +307,7 @@ class DiagnosisResult:
     after: Evaluation
     info: dict = field(default_factory=dict)
     after_both_gap: float | None = None
+    verdict: dict = field(default_factory=dict)
 
     @property
     def winner(self) -> EffectResult | None:
@@ -264,82 +328,248 @@ def _row_sets(n: int, folds) -> list[np.ndarray]:
 
 
 class _Fitter:
-    """Cached evaluations of one effect on top of a background, and 1-D fits on fixed sets of rows.
+    """Cached evaluations of one effect on top of a background, and fits on fixed sets of rows.
 
-    Every parameter value's weighted sums of squares over each row set are kept (the grid is
-    shared by all fits), its full :class:`Evaluation` only for the last :attr:`KEEP` values, so the
-    memory does not grow with rows x evaluations.
+    Every parameter vector's weighted sums of squares over each row set are kept (shared by all
+    fits), its full :class:`Evaluation` only for the last :attr:`KEEP` vectors, so the memory
+    does not grow with rows x evaluations.
+
+    A fit chooses the components by the effect's :attr:`~squeal.studies.gap.effects.base.Effect.select`
+    (all; every subset of the candidates; forward selection), the components left out held at
+    their absent values, the choice by AICc over the fitted rows with the stated uncertainties
+    (``chi2 + 2p + 2p(p+1)/(m-p-1)``; a larger set must lower it by more than
+    :data:`COMPONENT_IC_DROP`); each set of components is fitted by a bounded search: one
+    component on a grid of 41 values and Brent's method in the bracket around the best, two on
+    a 15 x 15 grid and Powell's method from the best, more by coordinate passes of the former.
     """
 
     KEEP = 8
 
-    def __init__(self, obs, evaluator: Evaluator, eff: Effect | None, cap: float, row_sets=()):
+    def __init__(self, obs, evaluator: Evaluator, eff: Effect, cap: float, row_sets=()):
         self.obs, self.ev, self.eff, self.cap = obs, evaluator, eff, cap
+        self.ctx = evaluator.ctx
         self.row_sets = list(row_sets) or [np.ones(len(obs), dtype=bool)]
         self._sums: dict = {}
         self._recent: OrderedDict = OrderedDict()
+        self._profile: dict = {}
+        self._inner_on = False  # the effect's inner components are set (a greedy move of their own)
+        self._w = 1.0 / np.maximum(obs.rel_sigma, UNCERTAINTY_FLOOR)
+        self._x0 = eff.default_x(self.ctx)
+        self._absent = eff.absent_vector(self.ctx)
+        b = eff.bounds_x
+        self._tol = 1e-3 * (b[:, 1] - b[:, 0])
 
-    def __call__(self, x: float | None) -> Evaluation:
-        key = None if x is None else round(float(x), 12)
+    @staticmethod
+    def _key(x):
+        return None if x is None else tuple(round(float(v), 12) for v in np.atleast_1d(x))
+
+    def __call__(self, x) -> Evaluation:
+        key = self._key(x)
         ev = self._recent.get(key)
         if ev is None:
             ev = evaluate(self.obs, self.ev(x), self.cap)
             self._recent[key] = ev
             if len(self._recent) > self.KEEP:
                 self._recent.popitem(last=False)
-            self._sums.setdefault(key, [float(ev.sq[r].sum()) for r in self.row_sets])
+            self._sums.setdefault(key, [(float(ev.sq[r].sum()), int(r.sum() + np.isfinite(ev.e_sigma[r]).sum()))
+                                        for r in self.row_sets])
         else:
             self._recent.move_to_end(key)
         return ev
 
-    def _ssq(self, x: float, which: int) -> float:
-        key = round(float(x), 12)
+    def _sums_of(self, x, which: int):
+        key = self._key(x)
         if key not in self._sums:
             self(x)
         return self._sums[key][which]
 
-    def fit(self, which: int) -> float:
-        """Best x over the row set *which* (an index into ``row_sets``)."""
-        lo, hi = self.eff.parameter.bounds_x
-        xs = np.linspace(lo, hi, _GRID)
-        s = np.array([self._ssq(x, which) for x in xs])
-        j = int(np.argmin(s))
-        a, b = xs[max(j - 1, 0)], xs[min(j + 1, xs.size - 1)]
-        res = scipy.optimize.minimize_scalar(lambda x: self._ssq(x, which), bounds=(a, b), method="bounded",
-                                             options={"xatol": 1e-5 * (hi - lo), "maxiter": 40})
-        return float(res.x) if res.fun < s[j] else float(xs[j])
+    def _entry(self, x, which: int):
+        """(weighted sum of squares, residual count, inner components used, full vector) over row set *which*.
 
-    def stderr(self, x: float) -> float:
-        """Standard error of x from the weighted residuals with the pairing of x held."""
-        lo, hi = self.eff.parameter.bounds_x
-        h = 1e-3 * (hi - lo)
-        if x - h < lo or x + h > hi:
-            return math.nan
+        For an effect with inner components (:meth:`~squeal.studies.gap.effects.base.Effect.inner`)
+        they are set first, from the evaluation at *x* with them absent, on the rows of the set.
+        """
+        if not (self.eff.profiled and self._inner_on):
+            rss, m = self._sums_of(x, which)
+            return rss, m, (), x
+        key = (self._key(x), which)
+        out = self._profile.get(key)
+        if out is None:
+            ev0 = self(x)
+            y, inner = self.eff.inner(self.ctx, np.array(x, dtype=float), ev0, self.row_sets[which], self._w)
+            rss, m = self._sums_of(y, which)
+            out = self._profile[key] = (rss, m, tuple(inner), y)
+        return out
+
+    def _ssq(self, x, which: int) -> float:
+        return self._entry(x, which)[0]
+
+    def used(self, x, active) -> tuple:
+        """The active components not at their absent values (indices)."""
+        return tuple(i for i in active if not (np.isfinite(self._absent[i]) and abs(x[i] - self._absent[i]) < self._tol[i]))
+
+    def _aicc(self, x, which: int, active) -> float:
+        """AICc of the components chosen: with the stated uncertainties (the weighted sum of squares is a chi-square)."""
+        rss, m, inner, _ = self._entry(x, which)
+        p = len(self.used(x, active)) + len(inner)
+        corr = 2 * p * (p + 1) / (m - p - 1) if m - p - 1 > 0 else (0.0 if p == 0 else math.inf)
+        return rss + 2 * p + corr
+
+    # ---------------------------------------------------------------- searches
+    def _line(self, x, i: int, which: int, points: int = _GRID):
+        """Best x over component *i* alone (the others held): grid, then Brent in the bracket."""
+        lo, hi = self.eff.bounds_x[i]
+        xs = np.linspace(lo, hi, points)
+
+        def at(v):
+            y = np.array(x, dtype=float)
+            y[i] = v
+            return y
+
+        vals = np.array([self._ssq(at(v), which) for v in xs])
+        j = int(np.argmin(vals))
+        a, b = xs[max(j - 1, 0)], xs[min(j + 1, xs.size - 1)]
+        res = scipy.optimize.minimize_scalar(lambda v: self._ssq(at(v), which), bounds=(a, b), method="bounded",
+                                             options={"xatol": 1e-5 * (hi - lo), "maxiter": 40})
+        return at(float(res.x)) if res.fun < vals[j] else at(float(xs[j]))
+
+    def _plane(self, x, pair, which: int, points: int = 15):
+        """Best x over two components: a grid, then Powell's method (bounded) from its best point."""
+        i, k = pair
+        (li, hi_), (lk, hk) = self.eff.bounds_x[i], self.eff.bounds_x[k]
+
+        def at(u):
+            y = np.array(x, dtype=float)
+            y[i], y[k] = u
+            return y
+
+        gi, gk = np.linspace(li, hi_, points), np.linspace(lk, hk, points)
+        bu = (float(x[i]), float(x[k]))  # the starting point is a candidate too
+        best = self._ssq(at(bu), which)
+        for a in gi:
+            for b in gk:
+                v = self._ssq(at((a, b)), which)
+                if v < best:
+                    best, bu = v, (a, b)
+        res = scipy.optimize.minimize(lambda u: self._ssq(at(u), which), np.array(bu), method="Powell",
+                                      bounds=[(li, hi_), (lk, hk)],
+                                      options={"xtol": 1e-4, "ftol": 1e-9, "maxfev": 300})
+        return at(res.x) if res.fun < best else at(bu)
+
+    def _fit_set(self, x, active, which: int):
+        """Best x over the components *active* (the others held at their values in *x*)."""
+        active = tuple(active)
+        if not active:
+            return np.array(x, dtype=float)
+        if len(active) == 1:
+            return self._line(x, active[0], which)
+        if len(active) == 2:
+            return self._plane(x, active, which, points=15 if self.eff.select != "greedy" else 9)
+        y = np.array(x, dtype=float)
+        for _ in range(2):  # coordinate passes (the greedy components act on separate modes: nearly separable)
+            prev = self._ssq(y, which)
+            for i in active:
+                y = self._line(y, i, which, points=17)
+            if prev - self._ssq(y, which) < 1e-6 * max(prev, 1e-300):
+                break
+        return y
+
+    def fit(self, which: int):
+        """Best (x, active components) over the row set *which* (an index into ``row_sets``)."""
+        eff, x0 = self.eff, self._x0
+        cands = tuple(eff.candidates(self.ctx))
+        if eff.select == "all":
+            return self._fit_set(x0, cands, which), cands
+        if eff.select == "subsets":
+            best_x, best_a, best_ic = x0, (), self._aicc(x0, which, ())
+            for size in range(1, len(cands) + 1):
+                for sub in itertools.combinations(cands, size):
+                    x = self._fit_set(x0, sub, which)
+                    ic = self._aicc(x, which, sub)
+                    if ic < best_ic - (COMPONENT_IC_DROP if len(self.used(x, sub)) > len(self.used(best_x, best_a)) else 0.0):
+                        best_x, best_a, best_ic = x, sub, ic
+            return best_x, best_a
+        # greedy: forward selection over the effect's moves (one or two components each; the inner
+        # components of a profiled effect are one move of their own)
+        self._inner_on = False
+        x, active, ic = x0, (), self._aicc(x0, which, ())
+        moves = tuple(eff.moves(self.ctx)) + ((("inner",),) if eff.profiled else ())
+        while True:
+            trial = []
+            for move in moves:
+                if move == ("inner",):
+                    if self._inner_on:
+                        continue
+                    self._inner_on = True
+                    y = self._fit_set(x, active, which)
+                    trial.append((self._aicc(y, which, active), move, y))
+                    self._inner_on = False
+                    continue
+                new = tuple(c for c in move if c not in active)
+                if not new:
+                    continue
+                y = self._line(x, new[0], which, points=17) if len(new) == 1 else self._plane(x, new, which, points=9)
+                trial.append((self._aicc(y, which, active + new), new, y))
+            if not trial:
+                break
+            t_ic, new, y = min(trial, key=lambda t: t[0])
+            if not t_ic < ic - COMPONENT_IC_DROP:
+                break
+            if new == ("inner",):
+                self._inner_on = True
+            else:
+                active = active + new
+            x = self._fit_set(y, active, which)
+            ic = self._aicc(x, which, active)
+        _, _, inner, full = self._entry(x, which)
+        self._inner_on = False
+        return np.array(full, dtype=float), active + tuple(inner)
+
+    def stderr(self, x, used) -> np.ndarray:
+        """Standard errors of the used components of x from the weighted residuals with the pairing of x held (NaN elsewhere)."""
+        out = np.full(self.eff.size, math.nan)
+        b = self.eff.bounds_x
+        h = 1e-3 * (b[:, 1] - b[:, 0])
+        free = [i for i in used if b[i, 0] <= x[i] - h[i] and x[i] + h[i] <= b[i, 1]]
+        if not free:
+            return out
         ev = self(x)
         w = 1.0 / np.maximum(self.obs.rel_sigma, UNCERTAINTY_FLOOR)
         p = ev.pairing.paired
         if p.sum() < 2:
-            return math.nan
+            return out
         part = ev.pairing.partner[p]
         fo = self.obs.frequency_hz[p]
 
         def r(xx):
             pr = self.ev(xx)
-            out = (pr.frequency_hz[part] / fo - 1.0) * w[p]
+            res = (pr.frequency_hz[part] / fo - 1.0) * w[p]
             sig = np.isfinite(ev.e_sigma[p])
             if sig.any():
                 so = self.obs.sigma_per_s[p][sig]
-                out = np.concatenate([out, (pr.sigma[part[sig]] - so) / (SIGMA_REL * np.abs(so) + SIGMA_ABS)])
-            return out
+                res = np.concatenate([res, (pr.sigma[part[sig]] - so) / (SIGMA_REL * np.abs(so) + SIGMA_ABS)])
+            return res
 
         r0 = r(x)
-        J = (r(x + h) - r(x - h)) / (2 * h)
-        jj = float(J @ J)
+        cols = []
+        for i in free:
+            up, dn = np.array(x, dtype=float), np.array(x, dtype=float)
+            up[i] += h[i]
+            dn[i] -= h[i]
+            cols.append((r(up) - r(dn)) / (2 * h[i]))
+        J = np.array(cols).T
         m = r0.size
-        if jj <= 0 or m < 2:
-            return math.nan
-        s2 = float(r0 @ r0) / (m - 1)
-        return math.sqrt(s2 / jj)
+        if m <= len(free):
+            return out
+        JtJ = J.T @ J
+        try:
+            cov = np.linalg.inv(JtJ) * float(r0 @ r0) / (m - len(free))
+        except np.linalg.LinAlgError:
+            return out
+        d = np.diag(cov)
+        for j, i in enumerate(free):
+            out[i] = math.sqrt(d[j]) if d[j] > 0 else math.nan
+        return out
 
 
 def _folds(n: int, folds: int, seed: int) -> list[np.ndarray]:
@@ -354,28 +584,28 @@ def _judge(obs, fitter: _Fitter, base: Evaluation, folds, ctx, cap) -> EffectRes
     held_e = np.empty(n)
     held_es = np.full(n, np.nan)
     held_sq = np.empty(n)
-    held_paired = np.zeros(n, dtype=bool)
     fold_values = []
     for which, test in enumerate(folds):  # the fitter's row sets: each fold's training rows, then all rows
-        x = fitter.fit(which)
-        fold_values.append(eff.parameter.from_x(x))
+        x, active = fitter.fit(which)
+        vals = eff.values(x)
+        fold_values.append(tuple((eff.parameters[i].name, float(vals[i])) for i in fitter.used(x, active)))
         ev = fitter(x)
         held_e[test], held_es[test], held_sq[test] = ev.e[test], ev.e_sigma_gap[test], ev.sq[test]
-        held_paired[test] = ev.pairing.paired[test]
-    x = fitter.fit(len(folds))
+    x, active = fitter.fit(len(folds))
     full = fitter(x)
-    lo, hi = eff.parameter.bounds_x
-    tol = 1e-3 * (hi - lo)
-    at_bound = x - lo < tol or hi - x < tol
-    ax = eff.absent_x(ctx)
-    at_absent = ax is not None and abs(x - ax) < tol
-    xse = math.nan if at_bound else fitter.stderr(x)
-    value = eff.parameter.from_x(x)
-    se = (value * math.log(10.0) * xse) if eff.parameter.log else xse
+    used = fitter.used(x, active)
+    b = eff.bounds_x
+    tol = fitter._tol
+    at_bound = any(x[i] - b[i, 0] < tol[i] or b[i, 1] - x[i] < tol[i] for i in active)
+    at_absent = not used
+    xse = fitter.stderr(x, used)
+    values = eff.values(x)
+    se = np.array([(values[i] * math.log(10.0) * xse[i]) if eff.parameters[i].log else xse[i] for i in range(eff.size)])
     before = gap_of(base.e, base.e_sigma_gap)
     after = gap_of(held_e, held_es)
     m = int(n + np.isfinite(full.e_sigma).sum())
-    crit = _aicc(float(full.sq.sum()), m, 1) - _aicc(float(base.sq.sum()), int(n + np.isfinite(base.e_sigma).sum()), 0)
+    p_used = max(len(used), 1 if eff.select == "all" else 0)
+    crit = _aicc(float(full.sq.sum()), m, p_used) - _aicc(float(base.sq.sum()), int(n + np.isfinite(base.e_sigma).sum()), 0)
     drop = float(base.sq.sum() - held_sq.sum())
     reasons = []
     if drop <= HELDOUT_CHI2_DROP:
@@ -388,12 +618,75 @@ def _judge(obs, fitter: _Fitter, base: Evaluation, folds, ctx, cap) -> EffectRes
     d = full.e[both] - base.e[both]
     eb = base.e[both]
     share = float((eb @ d) ** 2 / ((eb @ eb) * (d @ d))) if both.any() and (d @ d) > 0 and (eb @ eb) > 0 else 0.0
+    names = tuple(p.name for p in eff.parameters)
+    used_names = tuple(names[i] for i in used)
     return EffectResult(
-        eff.name, eff.level, eff.parameter.name, eff.parameter.unit, value, se, x, xse, eff.parameter.log,
+        eff.name, eff.level, names, tuple(p.unit for p in eff.parameters), tuple(float(v) for v in values),
+        tuple(float(v) for v in se), tuple(float(v) for v in x), tuple(float(v) for v in xse),
+        tuple(p.log for p in eff.parameters), used_names,
         before, after, 1.0 - after / before if before > 0 else 0.0, crit, drop, not reasons,
         gap_of(full.e, full.e_sigma_gap), bool(at_bound), bool(at_absent), share,
-        tuple(fold_values), "; ".join(reasons) if reasons else "beats noise",
+        tuple(fold_values), "; ".join(reasons) if reasons else "beats noise", eff.used_note(used_names),
     )
+
+
+def noise_level(obs: Observations) -> float:
+    """The gap that measurement noise alone leaves: the RMS of the rows' relative uncertainties (floored as the weights are)."""
+    return float(np.sqrt(np.mean(np.maximum(obs.rel_sigma, UNCERTAINTY_FLOOR) ** 2)))
+
+
+def verdict_of(diagnosis: str, before: float, remaining: float, noise: float, gap_exceeds_noise: bool = True) -> dict:
+    """The verdict on a gap: how much of it the diagnosed effects explain.
+
+    Parameters
+    ----------
+    diagnosis : str
+        The winning effect, or ``none``.
+    before, remaining : float
+        The held-out gap of the base model and the held-out gap left with the diagnosed effects.
+    noise : float
+        The gap noise alone leaves (:func:`noise_level`).
+    gap_exceeds_noise : bool
+        For ``none``: whether the base model's gap exceeds the noise.
+
+    Returns
+    -------
+    dict
+        ``verdict``: ``explained`` when what remains is at the noise level (at most
+        :data:`VERDICT_NOISE_FACTOR` times it), ``partly explained`` when an effect is found but
+        more remains; with ``none``: ``unexplained`` (a gap above the noise that no effect reduces)
+        or ``no gap``. ``explained_fraction`` = 1 - remaining / before (0 for ``none``),
+        ``remaining_gap``, ``noise_level``, ``remaining_over_noise``.
+    """
+    if diagnosis == "none":
+        v = "unexplained" if gap_exceeds_noise else "no gap"
+        remaining = before
+    else:
+        v = "explained" if remaining <= VERDICT_NOISE_FACTOR * noise else "partly explained"
+    frac = 0.0 if diagnosis == "none" or before <= 0 else float(min(max(1.0 - remaining / before, 0.0), 1.0))
+    return {"verdict": v, "remaining_gap": float(remaining), "noise_level": float(noise),
+            "remaining_over_noise": float(remaining / noise) if noise > 0 else math.inf, "explained_fraction": frac}
+
+
+def _verdict(obs, diagnosis, winner, second, base_gap, noise, remaining_eval) -> dict:
+    """The verdict of a diagnosis (:func:`verdict_of`) with the effects it counts and where the remaining residual lies."""
+    used = []
+    remaining = base_gap
+    if winner is not None:
+        used = [winner.name]
+        remaining = winner.heldout_gap_after
+        if second is not None and second.significant:
+            used.append(second.name)
+            remaining = second.heldout_gap_after
+    out = verdict_of(diagnosis, base_gap, remaining, noise_level(obs), bool(noise.get("gap_exceeds_noise")))
+    out["effects"] = used
+    groups = where_groups(obs, remaining_eval)
+    out["carried_by"] = [
+        {k: g[k] for k in ("grouping", "group", "rows", "rms_relative_error", "share_of_squared_residual", "score", "lines")}
+        for g in groups if g["score"] is not None and g["grouping"] != "kind" and g["rows"] >= 2 and g["score"] > 1.5
+        and g["share_of_squared_residual"] > 0.25]
+    out["carried_by"].sort(key=lambda g: -g["share_of_squared_residual"])
+    return out
 
 
 def _chi2_consistent(obs: Observations, base: Evaluation) -> bool:
@@ -469,10 +762,13 @@ def diagnose(measurements, base: GapModel | None = None, effects=None, folds: in
     after_eval = evaluate(obs, winner[1].ev.exact(winner[0].x), cap) if winner else base_eval
     second = None
     after_both = None
+    after_signatures = {}
+    remaining_eval = after_eval
     if winner:
         w = winner[0]
         others = [e for e in cands if e.name != w.name]
         sub = []
+        sub_fitters = {}
         for eff in others:
             try:
                 # an effect on the brake on top of a winner on the brake needs new spectra: a coarser table
@@ -480,6 +776,7 @@ def diagnose(measurements, base: GapModel | None = None, effects=None, folds: in
                         else None)
                 fitter = _Fitter(obs, Evaluator(ctx, eff, [(EFFECTS[w.name], w.x)], grid=grid), eff, cap, row_sets)
                 sub.append(_judge(obs, fitter, after_eval, fold_sets, ctx, cap))
+                sub_fitters[eff.name] = fitter
             except (ImportError, ParameterError) as exc:
                 notes.append(f"{eff.name} on top of {w.name}: not evaluated ({exc})")
             done += 1
@@ -489,6 +786,11 @@ def diagnose(measurements, base: GapModel | None = None, effects=None, folds: in
         if sub:  # its heldout_gap_before is the gap with the winner at its full-data fit
             second = sub[0]
             after_both = second.heldout_gap_after
+            for res in sub:
+                full = sub_fitters[res.name](res.x)
+                after_signatures[res.name] = (full.e - after_eval.e, full.pairing.paired & after_eval.pairing.paired)
+            if second.significant:
+                remaining_eval = evaluate(obs, sub_fitters[second.name].ev.exact(second.x), cap)
     if progress:
         progress(total, total)
 
@@ -496,7 +798,7 @@ def diagnose(measurements, base: GapModel | None = None, effects=None, folds: in
     for res, fitter in results:
         full = fitter(res.x)
         signatures[res.name] = (full.e - base_eval.e, full.pairing.paired & base_eval.pairing.paired)
-    wh = {"before": where_groups(obs, base_eval, signatures), "after": where_groups(obs, after_eval)}
+    wh = {"before": where_groups(obs, base_eval, signatures), "after": where_groups(obs, after_eval, after_signatures)}
     um = {"before": unmatched(obs, base_eval), "after": unmatched(obs, after_eval)}
     sq = {"before": squeal_scores(obs, base_eval), "after": squeal_scores(obs, after_eval)}
     noise = {
@@ -508,9 +810,11 @@ def diagnose(measurements, base: GapModel | None = None, effects=None, folds: in
         "gap_exceeds_noise": bool(not consistent if obs.uncertainty_given.all()
                                   else gap_of(base_eval.e, base_eval.e_sigma_gap) > 3 * np.sqrt(np.mean(obs.rel_sigma**2))),
     }
+    verdict = _verdict(obs, diagnosis, winner[0] if winner else None, second,
+                       gap_of(base_eval.e, base_eval.e_sigma_gap), noise, remaining_eval)
     info = {"seconds_total": time.perf_counter() - t0, "seconds_context": t_ctx - t0, "rows": len(obs),
             "folds": len(fold_sets), "notes": notes, "brake_built": base.brake_built, "path": path, "cap": cap}
     return DiagnosisResult(diagnosis, tuple(r[0] for r in results), wh, um, second, sq,
                            gap_of(base_eval.e, base_eval.e_sigma_gap),
                            gap_of(after_eval.e, after_eval.e_sigma_gap), noise, obs, base_eval,
-                           after_eval, info, after_both)
+                           after_eval, info, after_both, verdict)

@@ -72,6 +72,13 @@ class GapModel:
         """From a validated configuration; ``None``: the paper's model (thin plate, clamped inner edge, reference brake)."""
         return cls(default_config() if cfg is None else cfg)
 
+    def cached(self, key, build):
+        """Memo of expensive per-model quantities shared by every context (e.g. disc tables per family)."""
+        memo = self.__dict__.setdefault("_memo", {})
+        if key not in memo:
+            memo[key] = build()
+        return memo[key]
+
     @property
     def defaults(self) -> dict:
         p = self.case.observation_point  # the conditions of a row that names none

@@ -31,6 +31,10 @@ def result_json(r) -> dict:
     w = r.winner
     return {
         "diagnosis": r.diagnosis,
+        "verdict": r.verdict.get("verdict"),
+        "remaining_gap": r.verdict.get("remaining_gap"),
+        "explained_fraction": r.verdict.get("explained_fraction"),
+        "remaining": r.verdict,
         "unexplained": bool(r.diagnosis == "none" and r.noise.get("gap_exceeds_noise")),
         "gap_before": r.base_gap,
         "gap_after": r.after_gap,
@@ -58,8 +62,10 @@ def text_report(r) -> str:
                  f"(RMS relative uncertainty {100 * r.noise['rms_relative_uncertainty']:.2f} %)")
     w = r.winner
     if w:
-        lines.append(f"diagnosis: {r.diagnosis}  ({w.parameter} = {w.value:.4g} +- {w.stderr:.2g} {w.unit}); held-out gap "
+        lines.append(f"diagnosis: {r.diagnosis}  ({w.describe()}); held-out gap "
                      f"{100 * w.heldout_gap_before:.2f} % -> {100 * w.heldout_gap_after:.2f} % (shrink {100 * w.shrink:.0f} %)")
+        if w.note:
+            lines.append(f"  {w.name}: {w.note}")
     elif r.noise.get("gap_exceeds_noise"):
         lines.append("diagnosis: none - the gap exceeds the noise, but no candidate effect reduces it on held-out rows "
                      "(an effect outside the library, or several at once)")
@@ -67,13 +73,26 @@ def text_report(r) -> str:
         lines.append("diagnosis: none (no candidate beats noise)")
     if r.second is not None:
         s = r.second
-        lines.append(f"second effect on top: {s.name} ({s.parameter} = {s.value:.4g} {s.unit}): held-out gap after both "
+        lines.append(f"second effect on top: {s.name} ({s.describe(stderr=False)}): held-out gap after both "
                      f"{100 * s.heldout_gap_after:.2f} %{'' if s.significant else ' (not significant)'}")
+    v = r.verdict
+    if v:
+        line = f"verdict: {v['verdict']}"
+        if v["verdict"] in ("explained", "partly explained"):
+            line += (f" ({100 * v['explained_fraction']:.0f} % of the held-out gap by {' + '.join(v['effects'])}); "
+                     f"remaining held-out gap {100 * v['remaining_gap']:.2f} % = {v['remaining_over_noise']:.1f} x the noise "
+                     f"{100 * v['noise_level']:.2f} %")
+        else:
+            line += f" (gap {100 * v['remaining_gap']:.2f} % = {v['remaining_over_noise']:.1f} x the noise {100 * v['noise_level']:.2f} %)"
+        lines.append(line)
+        if v["verdict"] == "partly explained" and v.get("carried_by"):
+            lines.append("  the remaining gap lies in: " + "; ".join(
+                f"{g['grouping']} = {g['group']} ({g['rows']} rows, {100 * g['share_of_squared_residual']:.0f} % of it)"
+                for g in v["carried_by"][:4]))
     lines.append(f"{'effect':<24} {'held-out before':>15} {'after':>8} {'shrink':>7} {'dAICc':>8}  parameter")
     for e in r.effects:
-        se = "" if not np.isfinite(e.stderr) else f" +- {e.stderr:.2g}"
         lines.append(f"{e.name:<24} {100 * e.heldout_gap_before:>14.2f}% {100 * e.heldout_gap_after:>7.2f}% "
-                     f"{100 * e.shrink:>6.0f}% {e.criterion:>8.1f}  {e.parameter} = {e.value:.4g}{se} {e.unit}"
+                     f"{100 * e.shrink:>6.0f}% {e.criterion:>8.1f}  {e.describe()}"
                      f"{'  *' if e.significant else ''}")
     top = [g for g in r.where["before"] if g["score"] is not None and g["rows"] >= 2 and g["score"] > 1.5]
     if top:

@@ -1,4 +1,15 @@
-"""The effect protocol: :class:`Parameter` (an effect's prior) and :class:`Effect`, the base class of every effect.
+"""The effect protocol: :class:`Parameter` (one component of an effect's prior) and :class:`Effect`, the base class of every effect.
+
+An effect has a parameter *vector* (:attr:`Effect.parameters`, one :class:`Parameter` per
+component, each bounded, on a linear or log10 scale, with its value meaning absent); the hooks
+take the transformed vector ``x`` (a float array, one entry per component). How the
+components are chosen by the fit is the effect's :attr:`Effect.select`:
+
+* ``"all"``: every component fitted (the one-parameter effects);
+* ``"subsets"``: every subset of the candidate components (:meth:`Effect.candidates`) fitted,
+  the others held at their absent values, and the subset chosen by AICc (a two-spring hub where
+  either spring may stay rigid);
+* ``"greedy"``: forward selection by AICc over the candidates (the harmonics of an asymmetry).
 
 An effect module subclasses :class:`Effect`, overrides the hooks of its level (the defaults
 are "no change") and defines its instance as ``EFFECT``; the package collects them
@@ -68,7 +79,8 @@ class Effect:
     name : str
     level : str
         ``disc`` or ``brake``.
-    parameter : Parameter
+    parameters : Parameter or tuple of Parameter
+        The components of the parameter vector (a single Parameter is a one-component vector).
     needs : tuple of str
         Observation kinds the effect can change; it is tried only when the data hold one.
     description : str
@@ -80,7 +92,7 @@ class Effect:
 
     name: str
     level: str
-    parameter: Parameter
+    parameters: tuple
     needs: tuple
     description: str
     grid: int = 13
@@ -94,6 +106,79 @@ class Effect:
     #: The change swaps the brake's disc (a variant brake, :meth:`squeal.studies.gap.model.GapModel.variant`)
     #: instead of setting parameters of the projected system.
     swaps_disc: ClassVar[bool] = False
+    #: How the fit chooses the components: ``all``, ``subsets`` or ``greedy`` (see the module docstring).
+    select: ClassVar[str] = "all"
+    #: The effect sets some components itself (:meth:`inner`) at every value of the others the fit tries.
+    profiled: ClassVar[bool] = False
+    #: The component a brake table runs along (the others held at their absent values on brake rows).
+    brake_index: ClassVar[int] = 0
+
+    def __post_init__(self):
+        ps = (self.parameters,) if isinstance(self.parameters, Parameter) else tuple(self.parameters)
+        if not ps or not all(isinstance(p, Parameter) for p in ps):
+            raise ParameterError(f"{self.name}: parameters must be one Parameter or a non-empty tuple of them")
+        if len({p.name for p in ps}) != len(ps):
+            raise ParameterError(f"{self.name}: parameter names must be distinct: {[p.name for p in ps]}")
+        if self.select not in ("all", "subsets", "greedy"):
+            raise ParameterError(f"{self.name}: select must be 'all', 'subsets' or 'greedy' but found '{self.select}'")
+        object.__setattr__(self, "parameters", ps)
+
+    @property
+    def parameter(self) -> Parameter:
+        """The first component (the only one of a one-parameter effect)."""
+        return self.parameters[0]
+
+    @property
+    def size(self) -> int:
+        """Number of components."""
+        return len(self.parameters)
+
+    @property
+    def bounds_x(self) -> np.ndarray:
+        """(components, 2) transformed bounds."""
+        return np.array([p.bounds_x for p in self.parameters])
+
+    def values(self, x) -> np.ndarray:
+        """The parameter values (each in its unit) of transformed vector *x*."""
+        return np.array([p.from_x(float(v)) for p, v in zip(self.parameters, np.atleast_1d(x))])
+
+    def default_x(self, ctx) -> np.ndarray:
+        """The vector of the base model: each component at its absent value (the middle of its range when it has none)."""
+        ax = self.absent_vector(ctx)
+        mid = self.bounds_x.mean(axis=1)
+        return np.where(np.isnan(ax), mid, ax)
+
+    def absent_vector(self, ctx) -> np.ndarray:
+        """Transformed absent value of every component (NaN: the component has none), clipped to its range."""
+        out = []
+        for i, p in enumerate(self.parameters):
+            a = self.absent_component(ctx, i)
+            out.append(math.nan if a is None else a)
+        return np.array(out)
+
+    def absent_component(self, ctx, i: int) -> float | None:
+        """Transformed absent value of component *i*, clipped to its range; ``None``: none."""
+        p = self.parameters[i]
+        if p.absent is None:
+            return None
+        return p.to_x(min(max(p.absent, p.low), p.high))
+
+    def candidates(self, ctx) -> tuple:
+        """Indices of the components the fit may use on the context's data (default: all)."""
+        return tuple(range(self.size))
+
+    def moves(self, ctx) -> tuple:
+        """The steps of a forward selection (``select = "greedy"``): tuples of components added together (default: one candidate each)."""
+        return tuple((c,) for c in self.candidates(ctx))
+
+    def inner(self, ctx, x, ev, rows, weights):
+        """Components the effect sets itself (``profiled``): (*x* with them set, their indices), from the
+        evaluation *ev* at *x* (them absent), over the rows *rows* (bool mask) with *weights* 1/u_rel."""
+        return x, ()
+
+    def used_note(self, used: tuple) -> str:
+        """A sentence on the components a fit used (names in *used*), for the report; ``""``: none."""
+        return ""
 
     @property
     def on_brake(self) -> bool:
@@ -109,26 +194,21 @@ class Effect:
         """Whether the observations hold a row the effect can change (:attr:`needs`)."""
         return any(k in self.needs for k in set(obs.kind.tolist()))
 
-    def absent_x(self, ctx) -> float | None:
-        """The transformed value meaning absent (the base model), clipped to the range; ``None``: none."""
-        if self.parameter.absent is None:
-            return None
-        return self.parameter.to_x(min(max(self.parameter.absent, self.parameter.low), self.parameter.high))
-
     # ------------------------------------------------------------------ disc level
-    def disc_terms(self, ctx, x: float):
-        """(factor per disc mode or None, extra Predictions or None) at transformed value *x*."""
+    def disc_terms(self, ctx, x):
+        """(factor per disc mode or None, extra Predictions or None) at transformed vector *x*."""
         raise ParameterError(f"'{self.name}' is not a disc-level effect")
 
     # ------------------------------------------------------------------ brake level
-    def brake_changes(self, ctx, x: float) -> dict:
-        """Changes of the brake (:meth:`squeal.studies.gap.model.GapModel.spectrum`) at transformed value *x*; ``{}``: the base brake.
+    def brake_changes(self, ctx, x) -> dict:
+        """Changes of the brake (:meth:`squeal.studies.gap.model.GapModel.spectrum`) at transformed vector *x*; ``{}``: the base brake.
 
-        Default: :attr:`change` at the parameter value.
+        Default: :attr:`change` at the value of component :attr:`brake_index`.
         """
         if self.change is None:
             raise ParameterError(f"'{self.name}' is not a brake-level effect")
-        return {self.change: self.parameter.from_x(x)}
+        i = self.brake_index
+        return {self.change: self.parameters[i].from_x(float(np.atleast_1d(x)[i]))}
 
     def point_values(self, value: float, cond) -> dict:
         """Parameter values of the projected system for the change *value* at condition *cond*.
@@ -167,6 +247,6 @@ class Effect:
 
     # ------------------------------------------------------------------ tabulation
     def table_grid(self, ctx, n: int) -> np.ndarray:
-        """*n* transformed parameter values of the brake table (default: evenly spaced over the range)."""
-        lo, hi = self.parameter.bounds_x
+        """*n* transformed values of component :attr:`brake_index` for the brake table (default: evenly spaced over its range)."""
+        lo, hi = self.parameters[self.brake_index].bounds_x
         return np.linspace(lo, hi, n)

@@ -31,7 +31,7 @@ class Damping(Effect):
         b = obs.kind != "disc_mode"
         return bool(np.any(obs.kind == "squeal") or np.any(np.isfinite(obs.sigma_per_s[b])))
 
-    def absent_x(self, ctx) -> float | None:
+    def absent_component(self, ctx, i: int) -> float | None:
         """The configured ratio (at least the lower bound)."""
         return self.parameter.to_x(max(ctx.model.cfg["analysis"]["stationary_damping_ratio"], self.parameter.low))
 

@@ -1,7 +1,8 @@
 """Evaluation of effects: predictions of one effect on top of fixed background effects, and the brake tables.
 
 Brake-level effects (and the disc effects that swap the brake's disc) are tabulated on a grid
-of their parameter (:meth:`~squeal.studies.gap.effects.base.Effect.table_grid`; one projected
+of one component of their parameter vector (:attr:`~squeal.studies.gap.effects.base.Effect.brake_index`,
+the others at their absent values) (:meth:`~squeal.studies.gap.effects.base.Effect.table_grid`; one projected
 re-evaluation per grid value and condition, cached in the
 :class:`~squeal.studies.gap.model.Context`) and the spectra interpolated linearly between grid
 values, each mode tracked from one grid value to the next by an assignment on its eigenvalue
@@ -20,10 +21,10 @@ __all__ = ["Evaluator"]
 
 
 class Evaluator:
-    """Predictions of one effect at transformed value x, on top of fixed *background* effects.
+    """Predictions of one effect at transformed vector x, on top of fixed *background* effects.
 
     ``Evaluator(ctx, effect, background)(x) -> Predictions`` with *ctx* a
-    :class:`~squeal.studies.gap.model.Context` and *background* ``(effect, x)`` pairs;
+    :class:`~squeal.studies.gap.model.Context` and *background* ``(effect, x)`` pairs (x a vector);
     ``effect=None`` gives the background alone. *grid* overrides the number of tabulation points of a brake-level effect.
     """
 
@@ -32,6 +33,7 @@ class Evaluator:
         self.grid = grid  # tabulation points of a brake effect (default: the effect's own)
         factor, extras, changes = None, [], {}
         for e, x in self.background:
+            x = np.atleast_1d(np.asarray(x, dtype=float))
             if e.level == "disc" and ctx.has_disc:
                 f, extra = e.disc_terms(ctx, x)
                 if f is not None:
@@ -59,16 +61,18 @@ class Evaluator:
         extras = self._extras + ([extra] if extra is not None else [])
         return self.ctx.disc_predictions(factor, Predictions.concatenate(extras) if extras else None)
 
-    def __call__(self, x: float | None = None) -> Predictions:
+    def __call__(self, x=None) -> Predictions:
         e = self.effect
+        x = None if x is None else np.atleast_1d(np.asarray(x, dtype=float))
         if e is None or x is None:
             return Predictions.concatenate([self._disc_fixed, self.brake_fixed()])
         brake = self._brake_at(x) if e.on_brake and self.ctx.has_brake else self.brake_fixed()
         return Predictions.concatenate([self._disc_at(x), brake])
 
-    def exact(self, x: float | None = None) -> Predictions:
+    def exact(self, x=None) -> Predictions:
         """As ``self(x)`` but brake modes solved at *x* itself (not interpolated), with their participation."""
         e = self.effect
+        x = None if x is None else np.atleast_1d(np.asarray(x, dtype=float))
         brake = None
         if self.ctx.has_brake:
             changes = dict(self._changes)
@@ -77,11 +81,11 @@ class Evaluator:
             brake = self.ctx.brake_predictions(changes, participation=True)
         return Predictions.concatenate([self._disc_at(x), brake])
 
-    def _brake_at(self, x: float) -> Predictions:
+    def _brake_at(self, x) -> Predictions:
         if self._table is None:
             self._table = self._build_table()
         xs, parts = self._table
-        x = float(np.clip(x, xs[0], xs[-1]))
+        x = float(np.clip(x[self.effect.brake_index], xs[0], xs[-1]))
         j = int(np.clip(np.searchsorted(xs, x) - 1, 0, xs.size - 2))
         t = (x - xs[j]) / (xs[j + 1] - xs[j])
         out = []
@@ -95,8 +99,10 @@ class Evaluator:
         xs = e.table_grid(ctx, n)
         per_x = []
         for x in xs:
+            vec = e.default_x(ctx)
+            vec[e.brake_index] = x
             changes = dict(self._changes)
-            changes.update(e.brake_changes(ctx, x))
+            changes.update(e.brake_changes(ctx, vec))
             per_x.append([ctx.solve_condition(ci, changes) for ci in ctx.brake_conditions])
         parts = []
         for c in range(len(ctx.brake_conditions)):

@@ -31,9 +31,9 @@ class InPlaneModes(Effect):
     change = "disc_in_plane_factor"
     swaps_disc = True
 
-    def disc_terms(self, ctx, x: float):
+    def disc_terms(self, ctx, x):
         base = _in_plane(ctx)
-        return None, base.with_frequencies(base.frequency_hz * x)
+        return None, base.with_frequencies(base.frequency_hz * float(x[0]))
 
     def extra_modes(self, plate, value: float, nodal_circles, max_nodal_diameters: int):
         """The in-plane modes of *plate* (same k and l) at frequencies times c = *value*."""

@@ -18,9 +18,9 @@ class PadStiffness(Effect):
     rank = 6
     change = "pad_modulus"
 
-    def brake_changes(self, ctx, x: float) -> dict:
+    def brake_changes(self, ctx, x) -> dict:
         """The pad modulus (Pa): the factor times the reference brake's nominal ``pad_modulus``."""
-        v = self.parameter.from_x(x)
+        v = self.parameter.from_x(float(x[0]))
         springs = ctx.model.brake().brake.system.nominal_values
         if "pad_modulus" not in springs:
             raise ParameterError("pad_stiffness needs the reference brake's 'pad_modulus' term; the model has "

@@ -31,11 +31,11 @@ class TransverseShear(Effect):
     change = "disc_shear_flexibility"
     swaps_disc = True
 
-    def disc_terms(self, ctx, x: float):
-        return _shear_ratio(ctx) ** x, None
+    def disc_terms(self, ctx, x):
+        return _shear_ratio(ctx) ** float(x[0]), None
 
-    def brake_changes(self, ctx, x: float) -> dict:
-        v = self.parameter.from_x(x)
+    def brake_changes(self, ctx, x) -> dict:
+        v = self.parameter.from_x(float(x[0]))
         return {} if v == 0.0 else {self.change: v}
 
     def vary_modes(self, modes, plate, value: float, nodal_circles, max_nodal_diameters: int):
