@@ -223,18 +223,23 @@ def test_bench_accounting_with_a_stand_in(tmp_path):
     out = io.StringIO()
     report = Report(out)
     s = run_gap_bench(report, effects=("disc_asymmetry", "in_plane_modes"), per_effect=2, none_cases=1,
-                      workdir=tmp_path, api=_stand_in(), seed=4)
+                      workdir=tmp_path, api=_stand_in(), seed=4, richer=(("outside", None, 1),))
     text = out.getvalue()
-    assert "confusion matrix" in text and len(s["cases"]) == 5  # the one 'none' case is a disc test
-    n_ok = sum(r["diagnosis"] == r["truth"] for r in s["cases"] if r["truth"] != "none")
+    assert "confusion matrix" in text and len(s["cases"]) == 6  # the one 'none' case is a disc test
+    n_ok = sum(r["diagnosis"] == r["truth"] for r in s["cases"] if r["truth"] not in ("none", "outside"))
     assert s["accuracy"] == pytest.approx(n_ok / 4)
-    assert set(report.results["targets"]) and (report.failed != []) == (s["accuracy"] < 0.9 or s["none_accuracy"] < 0.9
-                                                                          or not s["median_shrink"] >= 0.7)
-    assert len(list(tmp_path.glob("case*.csv"))) == 5
+    # the stand-in's shrink is 75 %: below the 80 % median target, above the 70 % per-case one where identified
+    assert set(report.results["targets"]) and report.failed != []
+    assert ("median held-out shrink >= 80 % (correctly identified effect cases)" in report.failed) == (n_ok > 0)
+    assert len(list(tmp_path.glob("case*.csv"))) == 6
     r = parameter_recovery("pad_stiffness", {"pad_modulus_scale": 1.25}, {"pad_modulus_scale": (1.0, 0.1)})
     assert r["error"] == pytest.approx(0.2)
     r = parameter_recovery("hub_flexibility", {"k_phi": 1e7, "k_w": 1e11}, {"k_phi": (1e8, 1.0)})
     assert r["error"] == pytest.approx(1.0)
+    # the two-spring truth: both springs, the worse of the two errors
+    r = parameter_recovery("hub_flexibility", {"variant": "two_spring", "k_phi": 1e7, "k_w": 1e9},
+                           {"rotational_stiffness": (1e7, 1.0), "translational_stiffness": (1e11, 1.0)})
+    assert r["error"] == pytest.approx(2.0) and r["quantity"] == "k_phi+k_w"
 
 
 # ----------------------------------------------------------------------------- spinning disc (gyroscopic truth)

@@ -6,11 +6,19 @@ without the truth. One :class:`squeal.studies.gap.GapModel` is built per base co
 across the cases that share it. This module is the only one that imports both the rig and the
 diagnosis.
 
-Printed: one line per case, the confusion matrix (true effect x diagnosed), identification
-accuracy over the cases with an effect (target >= 90 %), ``none`` on no-effect data
-(target >= 90 %), parameter recovery where the truth and the fitted parameter mean the same
-thing (see :func:`parameter_recovery`), the median held-out shrink of the winning effect over
-the correctly identified effect cases (target >= 70 %), total time.
+Besides four cases of each library effect's truth and six without an effect, the richer truths
+(:data:`RICHER`): the two-spring hub, the harmonic asymmetry, a rig that mixes the two, and a
+truth outside every family.
+
+Printed: one line per case (truth, diagnosis, held-out gap and shrink, the verdict, what is left
+against the noise), the confusion matrix (true effect x diagnosed), identification accuracy over
+the cases with an effect (a mixed case counts when the winner is one of its two effects; target
+>= 90 %), ``none`` on no-effect data (target >= 90 %), parameter recovery where the truth and the
+fitted parameter mean the same thing (see :func:`parameter_recovery`), the median held-out
+shrink of the winning effect over the correctly identified effect cases (target >= 80 %), the
+shrink of every case inside its family (target >= 70 %; its ceiling ``1 - noise / gap before``
+printed beside it: a perfect model still leaves the noise on held-out rows), the verdicts of
+the cases outside every family (target: never ``explained``), total time.
 """
 
 from __future__ import annotations
@@ -31,8 +39,10 @@ from .rig import write_case
 
 __all__ = ["BENCH_EFFECTS", "run_gap_bench", "parameter_recovery", "bench_gap"]
 
-#: Effects of the blind cases (each with CASES_PER_EFFECT cases) besides the no-effect ones: every rig truth.
-BENCH_EFFECTS = tuple(e for e in RIG_EFFECTS if e != "none")
+#: Effects of the blind cases (each with CASES_PER_EFFECT cases) besides the no-effect ones: every library effect's truth.
+BENCH_EFFECTS = tuple(e for e in RIG_EFFECTS if e not in ("none", "mixed", "outside"))
+#: The richer truths: (rig effect, variant, cases).
+RICHER = (("hub_flexibility", "two_spring", 3), ("disc_asymmetry", "harmonic", 3), ("mixed", None, 3), ("outside", None, 3))
 CASES_PER_EFFECT = 4
 NONE_CASES = 6  # two each of a disc modal test, an assembly modal test, squeal tests
 SEED = 20260813
@@ -58,7 +68,9 @@ def parameter_recovery(effect: str, truth: dict, fitted: dict) -> dict | None:
 
     * ``hub_flexibility``: the plate's rotational edge stiffness k_phi against the solid's
       ``radial h^2 / 12`` (radial springs spread over the inner face resist rotation with that
-      stiffness); error in decades, ``|log10(fit / truth)|``. (k_w likewise if k_phi is not fitted.)
+      stiffness), or against the two-spring plate's k_phi; error in decades,
+      ``|log10(fit / truth)|``. (k_w likewise if k_phi is not fitted; for the two-spring truth
+      both, as ``k_phi`` and ``k_w``.)
     * ``pad_stiffness``: the friction-material modulus (or its scale on 8 GPa); relative error.
     * ``damping``: the stationary damping ratio; relative error.
     * ``friction_velocity_slope``: mu' (s/m); relative error.
@@ -77,6 +89,16 @@ def parameter_recovery(effect: str, truth: dict, fitted: dict) -> dict | None:
     ``in_plane_modes`` is not compared: the diagnosis scales the in-plane frequencies by a factor
     whose true value is 1 only if its in-plane model were exact.
     """
+    if effect == "hub_flexibility" and truth.get("variant") == "two_spring":
+        out = {}
+        for q, keys in (("k_phi", ("k_phi", "rotational")), ("k_w", ("k_w", "translational"))):
+            v = _fitted(fitted, *keys)
+            if v is not None and v > 0 and math.isfinite(v):
+                out[q] = abs(math.log10(v / truth[q]))
+        if out:
+            q = max(out, key=out.get)
+            return {"quantity": "+".join(sorted(out)), "truth": truth[q], "fitted": None, "error": out[q], "unit": "decades (worst)"}
+        return None
     if effect == "hub_flexibility":
         v = _fitted(fitted, "k_phi", "rotational")
         if v is not None and v > 0:
@@ -102,8 +124,8 @@ def parameter_recovery(effect: str, truth: dict, fitted: dict) -> dict | None:
         if v is not None:
             t = truth["friction_slope"]
             return {"quantity": "friction_slope", "truth": t, "fitted": v, "error": abs(v / t - 1), "unit": "relative"}
-    elif effect == "disc_asymmetry" and "outer_equivalent_mass_ratio" in truth:
-        v = _fitted(fitted, "mass_ratio", "mass")
+    elif effect == "disc_asymmetry" and "outer_equivalent_mass_ratio" in truth and len(fitted) == 1:
+        v = _fitted(fitted, "lumped", "outer", "mass_ratio", "mass")
         if v is not None:
             t = truth["outer_equivalent_mass_ratio"]
             return {"quantity": "outer_mass_ratio", "truth": t, "fitted": v, "error": abs(v / t - 1), "unit": "relative"}
@@ -119,17 +141,30 @@ def parameter_recovery(effect: str, truth: dict, fitted: dict) -> dict | None:
     return None
 
 
-def _draw_cases(rng, effects, per_effect: int, none_cases: int):
-    plan = [e for e in effects for _ in range(per_effect)] + ["none"] * none_cases
+def _draw_cases(rng, effects, per_effect: int, none_cases: int, richer=()):
+    plan = ([(e, None) for e in effects for _ in range(per_effect)] + [(e, v) for e, v, n in richer for _ in range(n)]
+            + [("none", None)] * none_cases)
     order = rng.permutation(len(plan))
     cases = []
     for j, i in enumerate(order):
-        e = plan[i]
+        e, variant = plan[i]
         kind = None
         if e == "none":  # disc, assembly and squeal tests in turn, deterministically
             kind = ("disc", "assembly", "squeal")[sum(1 for c in cases if c.effect == "none") % 3]
-        cases.append(generate_case(e, rng, kind=kind))
+        cases.append(generate_case(e, rng, kind=kind, variant=variant))
     return cases
+
+
+def _truth_effects(case) -> tuple:
+    """The library effects a case's truth holds (both for a mixed case; none for ``none`` and ``outside``)."""
+    if case.effect == "mixed":
+        return tuple(case.truth["effects"])
+    return () if case.effect in ("none", "outside") else (case.effect,)
+
+
+def _label(case) -> str:
+    v = case.truth["parameters"].get("variant")
+    return f"{case.effect}/{v}" if v and v != "solid" and v != "masses" else case.effect
 
 
 def _print_matrix(report, truths, diagnosed, labels):
@@ -145,7 +180,7 @@ def _print_matrix(report, truths, diagnosed, labels):
 
 
 def run_gap_bench(report, *, effects=BENCH_EFFECTS, per_effect: int = CASES_PER_EFFECT, none_cases: int = NONE_CASES,
-                  seed: int = SEED, workdir: str | Path | None = None, api=None, folds: int = 5) -> dict:
+                  seed: int = SEED, workdir: str | Path | None = None, api=None, folds: int = 5, richer=RICHER) -> dict:
     """Generate, write and diagnose the blind cases; print and record the summary.
 
     Parameters
@@ -160,9 +195,10 @@ def run_gap_bench(report, *, effects=BENCH_EFFECTS, per_effect: int = CASES_PER_
     t_start = time.perf_counter()
     rng = np.random.default_rng(seed)
     t0 = time.perf_counter()
-    cases = _draw_cases(rng, effects, per_effect, none_cases)
+    cases = _draw_cases(rng, effects, per_effect, none_cases, richer)
     t_gen = time.perf_counter() - t0
-    report.line(f"  {len(cases)} blind cases ({per_effect} per effect x {len(effects)} effects + {none_cases} none), "
+    extra = "".join(f" + {n} {e}{'/' + v if v else ''}" for e, v, n in richer)
+    report.line(f"  {len(cases)} blind cases ({per_effect} per effect x {len(effects)} effects{extra} + {none_cases} none), "
                 f"seed {seed}, generated in {t_gen:.1f} s")
     tmp = None
     if workdir is None:
@@ -187,42 +223,73 @@ def run_gap_bench(report, *, effects=BENCH_EFFECTS, per_effect: int = CASES_PER_
             eff = {e.name: e for e in result.effects}
             top = eff.get(winner)
             shrink = float(top.shrink) if top is not None else float("nan")
-            own = eff.get(case.effect)
-            own_shrink = float(own.shrink) if own is not None else float("nan")
+            truths = _truth_effects(case)
+            own = [eff[t] for t in truths if t in eff]
+            own_shrink = float(max(o.shrink for o in own)) if own else float("nan")
+            identified = (winner in truths) if truths else (winner == "none" if case.effect == "none" else None)
             rec = parameter_recovery(case.effect, case.truth["parameters"], dict(top.parameters)) \
                 if top is not None and winner == case.effect else None
-            rows.append({"case": name, "truth": case.effect, "diagnosis": winner, "shrink": shrink, "seconds": dt,
+            verdict = dict(getattr(result, "verdict", {}) or {})
+            v_name = verdict.get("verdict", "?")
+            before = float(top.heldout_gap_before) if top is not None else float(getattr(result, "base_gap", float("nan")))
+            noise = verdict.get("noise_level", float("nan"))
+            second = getattr(result, "second", None)
+            rows.append({"case": name, "truth": case.effect, "label": _label(case), "truth_effects": list(truths),
+                         "diagnosis": winner, "identified": identified, "shrink": shrink, "seconds": dt,
                          "rows": len(ms), "recovery": rec, "true_effect_shrink": own_shrink, "truth_parameters": case.truth["parameters"],
-                         "gap_before": float(top.heldout_gap_before) if top is not None else float("nan"),
+                         "gap_before": before,
                          "gap_after": float(top.heldout_gap_after) if top is not None else float("nan"),
-                         "second": getattr(getattr(result, "second", None), "name", None)})
-            ok = "ok " if winner == case.effect else "MISS"
-            extra = f", held-out gap {rows[-1]['gap_before']:.4f} -> {rows[-1]['gap_after']:.4f} (shrink {100 * shrink:.0f} %)" \
-                if top is not None else ""
+                         "second": getattr(second, "name", None),
+                         "second_significant": bool(getattr(second, "significant", False)),
+                         "verdict": v_name, "remaining_gap": verdict.get("remaining_gap", float("nan")),
+                         "explained_fraction": verdict.get("explained_fraction", float("nan")), "noise": noise,
+                         "shrink_ceiling": 1.0 - noise / before if before and math.isfinite(before) and before > 0 else float("nan"),
+                         "used": list(getattr(top, "used", ()) or ()) if top is not None else []})
+            ok = {True: "ok ", False: "MISS", None: "   "}[identified]
+            extra = f", held-out gap {rows[-1]['gap_before']:.4f} -> {rows[-1]['gap_after']:.4f} (shrink {100 * shrink:.0f} %, " \
+                    f"ceiling {100 * rows[-1]['shrink_ceiling']:.0f} %)" if top is not None else ""
+            both = f" + {rows[-1]['second']}" if rows[-1]["second_significant"] else ""
             rtxt = f", {rec['quantity']} error {rec['error']:.3g} {rec['unit']}" if rec else ""
-            report.line(f"  {ok} {name}: truth {case.effect:<16} diagnosed {winner:<16} {len(ms):2d} rows, "
-                        f"{dt:5.1f} s{extra}{rtxt}")
+            report.line(f"  {ok} {name}: truth {rows[-1]['label']:<26} diagnosed {winner + both:<32} {len(ms):2d} rows, "
+                        f"{dt:5.1f} s{extra}; {v_name} (remaining {100 * rows[-1]['remaining_gap']:.2f} % = "
+                        f"{rows[-1]['remaining_gap'] / noise:.1f} x noise){rtxt}")
     finally:
         if tmp is not None:
             tmp.cleanup()
     truths = [r["truth"] for r in rows]
     diag = [r["diagnosis"] for r in rows]
-    _print_matrix(report, truths, diag, list(effects) + ["none"])
-    eff_rows = [r for r in rows if r["truth"] != "none"]
+    _print_matrix(report, truths, diag, list(dict.fromkeys(list(effects) + [e for e, _, _ in richer] + ["none"])))
+    eff_rows = [r for r in rows if r["truth_effects"]]
     none_rows = [r for r in rows if r["truth"] == "none"]
-    acc = np.mean([r["diagnosis"] == r["truth"] for r in eff_rows]) if eff_rows else float("nan")
+    out_rows = [r for r in rows if r["truth"] == "outside"]
+    acc = np.mean([bool(r["identified"]) for r in eff_rows]) if eff_rows else float("nan")
     none_ok = np.mean([r["diagnosis"] == "none" for r in none_rows]) if none_rows else float("nan")
-    shrinks = [r["shrink"] for r in eff_rows if r["diagnosis"] == r["truth"] and math.isfinite(r["shrink"])]
+    shrinks = [r["shrink"] for r in eff_rows if r["identified"] and math.isfinite(r["shrink"])]
     med = float(np.median(shrinks)) if shrinks else float("nan")
     own = [r["true_effect_shrink"] for r in eff_rows if math.isfinite(r["true_effect_shrink"])]
     med_own = float(np.median(own)) if own else float("nan")
+    inside = [r for r in eff_rows]
+    low = [r for r in inside if not (r["identified"] and r["shrink"] >= 0.7)]
+    out_ok = [r["verdict"] != "explained" for r in out_rows]
     t_total = time.perf_counter() - t_start
     report.target("identification accuracy >= 90 % (cases with an effect)", bool(acc >= 0.9),
-                  f"{100 * acc:.0f} % ({sum(r['diagnosis'] == r['truth'] for r in eff_rows)}/{len(eff_rows)})")
+                  f"{100 * acc:.0f} % ({sum(bool(r['identified']) for r in eff_rows)}/{len(eff_rows)})")
     report.target("'none' on no-effect data >= 90 %", bool(none_ok >= 0.9),
                   f"{100 * none_ok:.0f} % ({sum(r['diagnosis'] == 'none' for r in none_rows)}/{len(none_rows)})")
-    report.target("median held-out shrink >= 70 % (correctly identified effect cases)", bool(med >= 0.7),
+    report.target("median held-out shrink >= 80 % (correctly identified effect cases)", bool(med >= 0.8),
                   f"{100 * med:.0f} % over {len(shrinks)} cases" if shrinks else "no correctly identified case")
+    report.target("held-out shrink >= 70 % in every case inside its family", not low and bool(inside),
+                  f"{len(inside) - len(low)}/{len(inside)}" + (": below in " + ", ".join(
+                      f"{r['case']} ({r['label']} {100 * r['shrink']:.0f} %, ceiling {100 * r['shrink_ceiling']:.0f} %)"
+                      for r in low) if low else ""))
+    if out_rows:
+        report.target("cases outside every family never 'explained'", all(out_ok),
+                      f"{sum(out_ok)}/{len(out_rows)}: " + ", ".join(f"{r['case']} {r['verdict']}" for r in out_rows))
+    verdicts: dict = {}
+    for r in rows:
+        verdicts.setdefault(r["label"], []).append(r["verdict"])
+    report.line("  verdicts per truth: " + "; ".join(
+        f"{k}: " + ", ".join(f"{n} {v}" for v, n in sorted({v: vs.count(v) for v in vs}.items())) for k, vs in verdicts.items()))
     report.line(f"  median held-out shrink of the true effect over all {len(own)} effect cases where it was evaluated: "
                 f"{100 * med_own:.0f} %")
     by_q: dict = {}
@@ -239,6 +306,7 @@ def run_gap_bench(report, *, effects=BENCH_EFFECTS, per_effect: int = CASES_PER_
     report.line(f"  total {t_total:.1f} s (generation {t_gen:.1f} s, {len(bases)} base models) on {m.get('cpu', '?')}, "
                 f"{m.get('cores', '?')} cores; peak RSS {peak_rss_mib():.0f} MiB")
     summary = {"cases": rows, "accuracy": float(acc), "none_accuracy": float(none_ok), "median_shrink": med, "median_true_effect_shrink": med_own,
+               "inside_below_70": [r["case"] for r in low], "outside_not_explained": float(np.mean(out_ok)) if out_ok else float("nan"),
                "seconds_total": t_total, "seconds_generation": t_gen, "seed": seed,
                "recovery": {f"{e}:{q}": {"median": float(np.median(v)), "max": float(np.max(v)), "unit": u, "n": len(v)}
                             for (e, q, u), v in by_q.items()}}
@@ -247,5 +315,5 @@ def run_gap_bench(report, *, effects=BENCH_EFFECTS, per_effect: int = CASES_PER_
 
 
 def bench_gap(report):
-    """Issue 8: 38 blind virtual-rig cases (8 effects x 4 + 6 none) through ``squeal.studies.gap.diagnose``."""
+    """Issues 8 and 18: 50 blind virtual-rig cases (8 effects x 4, 12 richer truths, 6 none) through ``squeal.studies.gap.diagnose``."""
     run_gap_bench(report)
