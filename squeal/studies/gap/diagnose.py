@@ -340,7 +340,7 @@ class _Fitter:
     (``chi2 + 2p + 2p(p+1)/(m-p-1)``; a larger set must lower it by more than
     :data:`COMPONENT_IC_DROP`); each set of components is fitted by a bounded search: one
     component on a grid of 41 values and Brent's method in the bracket around the best, two on
-    a 15 x 15 grid and Powell's method from the best, more by coordinate passes of the former.
+    a 15 x 15 grid and the Nelder-Mead method from the best (a simplex of one grid step), more by coordinate passes of the former.
     """
 
     KEEP = 8
@@ -434,7 +434,7 @@ class _Fitter:
         return at(float(res.x)) if res.fun < vals[j] else at(float(xs[j]))
 
     def _plane(self, x, pair, which: int, points: int = 15):
-        """Best x over two components: a grid, then Powell's method (bounded) from its best point."""
+        """Best x over two components: a grid, then the Nelder-Mead method (bounded) from its best point."""
         i, k = pair
         (li, hi_), (lk, hk) = self.eff.bounds_x[i], self.eff.bounds_x[k]
 
@@ -451,9 +451,18 @@ class _Fitter:
                 v = self._ssq(at((a, b)), which)
                 if v < best:
                     best, bu = v, (a, b)
-        res = scipy.optimize.minimize(lambda u: self._ssq(at(u), which), np.array(bu), method="Powell",
+        # Nelder-Mead from the best point with a simplex of a grid step: it follows the narrow curved
+        # valleys of correlated components (two edge springs) that coordinate directions miss
+        step = np.array([(hi_ - li) / (points - 1), (hk - lk) / (points - 1)])
+        u0 = np.array(bu)
+        simplex = np.array([u0, u0 + [step[0], 0.0], u0 + [0.0, step[1]]])
+        simplex = np.clip(simplex, [li, lk], [hi_, hk])
+        if np.linalg.matrix_rank(simplex[1:] - simplex[0]) < 2:
+            simplex = np.array([u0, u0 - [step[0], 0.0], u0 - [0.0, step[1]]])
+        res = scipy.optimize.minimize(lambda u: self._ssq(at(u), which), u0, method="Nelder-Mead",
                                       bounds=[(li, hi_), (lk, hk)],
-                                      options={"xtol": 1e-4, "ftol": 1e-9, "maxfev": 300})
+                                      options={"initial_simplex": simplex, "xatol": 1e-4 * max(step),
+                                               "fatol": 1e-6, "maxfev": 400})
         return at(res.x) if res.fun < best else at(bu)
 
     def _fit_set(self, x, active, which: int):
