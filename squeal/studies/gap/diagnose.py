@@ -219,6 +219,11 @@ class EffectResult:
         return self.units[self._main()]
 
     @property
+    def x_stderr(self) -> float:
+        """Standard error of the first component used, in its transformed coordinate."""
+        return self.x_stderrs[self._main()]
+
+    @property
     def x(self) -> np.ndarray:
         """The full transformed vector of the full-data fit (what a second effect is fitted on top of)."""
         return np.array(self.xs)
