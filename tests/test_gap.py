@@ -316,13 +316,23 @@ def test_base_model_squeal_rows_say_none(tmp_path, coarse_model):
 
 
 # ---------------------------------------------------------------------- command line
-def test_cli_json_and_plots(tmp_path):
+def test_cli_json_and_plots(tmp_path, capsys):
     plate = plate_from_config(default_config())
     csv = _disc_csv(tmp_path / "hub.csv", dataclasses.replace(plate, edge=InnerEdge(math.inf, 1e6)),
                     np.random.default_rng(3))
     out = tmp_path / "out" / "d.json"
     assert main(["diagnose", str(csv), "--json", str(out), "--plots", str(tmp_path / "plots")]) == 0
+    text = capsys.readouterr().out
     d = json.loads(out.read_text())
+    # the verdict: its line in the report, its keys in the JSON (the data are the effect model's own:
+    # what remains is noise, so the verdict is 'explained')
+    line = next(s for s in text.splitlines() if s.startswith("verdict: "))
+    assert d["diagnosis"] == "hub_flexibility" and d["verdict"] == "explained" and line.startswith("verdict: explained (")
+    assert f"{100 * d['remaining_gap']:.2f} %" in line and f"{100 * d['explained_fraction']:.0f} %" in line
+    assert d["remaining_gap"] <= 2 * d["remaining"]["noise_level"]
+    assert d["explained_fraction"] == pytest.approx(1 - d["remaining_gap"] / d["heldout_gap_before"])
+    assert {"verdict", "remaining_gap", "noise_level", "explained_fraction", "effects", "carried_by"} <= set(d["remaining"])
+    assert d["remaining"]["effects"][0] == "hub_flexibility"
     assert isinstance(d["diagnosis"], str) and d["diagnosis"] in ("none", "hub_flexibility", "transverse_shear",
                                                                   "in_plane_modes", "disc_asymmetry")
     assert isinstance(d["effects"], list) and d["effects"]

@@ -270,6 +270,9 @@ def run_gap_bench(report, *, effects=BENCH_EFFECTS, per_effect: int = CASES_PER_
     med_own = float(np.median(own)) if own else float("nan")
     inside = [r for r in eff_rows]
     low = [r for r in inside if not (r["identified"] and r["shrink"] >= 0.7)]
+    # a held-out gap cannot fall below the noise: a case whose shrink reaches 1 - noise / gap before
+    # (less 10 points) is at its ceiling, whatever the 70 % say
+    at_ceiling = [r for r in low if r["identified"] and math.isfinite(r["shrink"]) and r["shrink"] >= r["shrink_ceiling"] - 0.1]
     out_ok = [r["verdict"] != "explained" for r in out_rows]
     t_total = time.perf_counter() - t_start
     report.target("identification accuracy >= 90 % (cases with an effect)", bool(acc >= 0.9),
@@ -282,6 +285,9 @@ def run_gap_bench(report, *, effects=BENCH_EFFECTS, per_effect: int = CASES_PER_
                   f"{len(inside) - len(low)}/{len(inside)}" + (": below in " + ", ".join(
                       f"{r['case']} ({r['label']} {100 * r['shrink']:.0f} %, ceiling {100 * r['shrink_ceiling']:.0f} %)"
                       for r in low) if low else ""))
+    report.line(f"  of the {len(low)} cases below 70 %: {len(at_ceiling)} at their noise ceiling (shrink >= 1 - noise / gap "
+                f"before - 0.1: " + (", ".join(r["case"] for r in at_ceiling) or "none") + "), "
+                f"{len(low) - len(at_ceiling)} below it (" + (", ".join(r["case"] for r in low if r not in at_ceiling) or "none") + ")")
     if out_rows:
         report.target("cases outside every family never 'explained'", all(out_ok),
                       f"{sum(out_ok)}/{len(out_rows)}: " + ", ".join(f"{r['case']} {r['verdict']}" for r in out_rows))
@@ -306,7 +312,7 @@ def run_gap_bench(report, *, effects=BENCH_EFFECTS, per_effect: int = CASES_PER_
     report.line(f"  total {t_total:.1f} s (generation {t_gen:.1f} s, {len(bases)} base models) on {m.get('cpu', '?')}, "
                 f"{m.get('cores', '?')} cores; peak RSS {peak_rss_mib():.0f} MiB")
     summary = {"cases": rows, "accuracy": float(acc), "none_accuracy": float(none_ok), "median_shrink": med, "median_true_effect_shrink": med_own,
-               "inside_below_70": [r["case"] for r in low], "outside_not_explained": float(np.mean(out_ok)) if out_ok else float("nan"),
+               "inside_below_70": [r["case"] for r in low], "inside_below_70_at_ceiling": [r["case"] for r in at_ceiling], "outside_not_explained": float(np.mean(out_ok)) if out_ok else float("nan"),
                "seconds_total": t_total, "seconds_generation": t_gen, "seed": seed,
                "recovery": {f"{e}:{q}": {"median": float(np.median(v)), "max": float(np.max(v)), "unit": u, "n": len(v)}
                             for (e, q, u), v in by_q.items()}}

@@ -275,13 +275,7 @@ def _asymmetry(rng, size):
     share = rng.dirichlet(np.ones(count)) if count > 1 else np.ones(1)
     masses = tuple(PointMass(float(total * s), float(rng.uniform(0.120, 0.133)), float(rng.uniform(0, 2 * math.pi)))
                    for s in share)
-    k, n, f = AsymmetricDisc(plate, masses).modes(0, _N_MAX)
-    freqs, split = {}, {}
-    for key in sorted(set(zip(k.tolist(), n.tolist()))):
-        fk = np.sort(f[(k == key[0]) & (n == key[1])])
-        freqs[key] = float(fk.mean())
-        if key[1] > 0 and fk.size == 2:
-            split[key] = (float(fk[0]), float(fk[1]))
+    freqs, split = _split_rows(*AsymmetricDisc(plate, masses).modes(0, _N_MAX))
     rel = [abs(b - a) / (0.5 * (a + b)) for a, b in split.values()]
     params = {"added_mass_kg": total, "mass_ratio": total / plate.mass, "masses": len(masses),
               "mean_relative_split": float(np.mean(rel)) if rel else 0.0}
@@ -325,6 +319,7 @@ def _harmonics(rng, size):
 
 
 def _split_rows(k, n, f):
+    """(k, n) -> mean Hz, and (k, n) -> (f_low, f_high) of the split doublets, from an asymmetric disc's modes."""
     freqs, split = {}, {}
     for key in sorted(set(zip(k.tolist(), n.tolist()))):
         fk = np.sort(f[(k == key[0]) & (n == key[1])])

@@ -16,7 +16,8 @@ For every candidate effect (one parameter x, transformed: log10 for stiffnesses)
 2. **Fit.** Bounded 1-D search: the weighted sum of squares over the fitted rows on a grid of 41
    values over the parameter range, then Brent's bounded method in the bracket around the best
    grid value (re-pairing at every evaluation).
-3. **Cross-validation.** K = min(5, n) folds (rows shuffled by *seed*); each fold is fitted on
+3. **Cross-validation.** K = min(5, n) folds, stratified by frequency (each block of K rows
+   neighbouring in frequency dealt to the K folds in an order shuffled by *seed*); each fold is fitted on
    the other rows and its own rows' residuals are the held-out ones. The held-out gap before is
    the base model's gap (it has nothing to fit), after is the gap of the held-out residuals.
 4. **Information criterion.** AICc of the full-data fit with the weighted residuals and an
@@ -35,9 +36,13 @@ model's weighted chi-square is below its 99 % quantile for all n rows" is report
 every row, growth rates included, and so missed effects that the targeted test (a) finds on
 held-out rows (virtual-rig gyroscopic cases: held-out chi-square drops 43-65 while the base's
 omnibus chi-square sat below its 99 % quantile). Effects are ranked by the held-out gap after;
-the winner is the best-ranked effect that beats noise, else ``none``. The second effect is fitted the same way on top of the winner (the winner held at its
-full-data fit; on brake rows, a second effect that changes the brake on top of a winner that
-changes it, on a table of half the points, since its spectra are new).
+the winner is the best-ranked effect that beats noise, else ``none``. The second effect is fitted the same way on top of the winner: on every fold on top of the
+winner's fit on that fold's training rows, and judged against the winner's held-out residuals
+(its held-out gap before is the winner's held-out gap after); a winner that changes the brake,
+on brake rows, is held at its full-data fit instead (new brake tables per fold would be needed;
+the held-out rows then leak into its one parameter). On brake rows, a second effect that changes
+the brake on top of a winner that changes it is tabulated on half the points, since its spectra
+are new.
 """
 
 from __future__ import annotations
@@ -345,7 +350,7 @@ class _Fitter:
     (``chi2 + 2p + 2p(p+1)/(m-p-1)``; a larger set must lower it by more than
     :data:`COMPONENT_IC_DROP`); each set of components is fitted by a bounded search: one
     component on a grid of 41 values and Brent's method in the bracket around the best, two on
-    a 15 x 15 grid and the Nelder-Mead method from the best (a simplex of one grid step), more by coordinate passes of the former.
+    a 15 x 15 grid and the Nelder-Mead method from its three best local minima (a simplex of one grid step), more by coordinate passes of the former.
     """
 
     KEEP = 8
@@ -439,7 +444,7 @@ class _Fitter:
         return at(float(res.x)) if res.fun < vals[j] else at(float(xs[j]))
 
     def _plane(self, x, pair, which: int, points: int = 15):
-        """Best x over two components: a grid, then the Nelder-Mead method (bounded) from its best point."""
+        """Best x over two components: a grid, then the Nelder-Mead method (bounded) from its best local minima."""
         i, k = pair
         (li, hi_), (lk, hk) = self.eff.bounds_x[i], self.eff.bounds_x[k]
 
@@ -449,26 +454,34 @@ class _Fitter:
             return y
 
         gi, gk = np.linspace(li, hi_, points), np.linspace(lk, hk, points)
-        bu = (float(x[i]), float(x[k]))  # the starting point is a candidate too
-        best = self._ssq(at(bu), which)
-        for a in gi:
-            for b in gk:
-                v = self._ssq(at((a, b)), which)
-                if v < best:
-                    best, bu = v, (a, b)
-        # Nelder-Mead from the best point with a simplex of a grid step: it follows the narrow curved
-        # valleys of correlated components (two edge springs) that coordinate directions miss
+        G = np.array([[self._ssq(at((a, b)), which) for b in gk] for a in gi])
+        # Nelder-Mead (a simplex of one grid step) from the best point and from the two next-best local
+        # minima of the grid: it follows the narrow curved valleys of correlated components (two edge
+        # springs) that coordinate directions miss, and more than one valley may hold the minimum
+        pad = np.pad(G, 1, constant_values=np.inf)
+        local = np.ones_like(G, dtype=bool)
+        for di in (-1, 0, 1):
+            for dk in (-1, 0, 1):
+                if di or dk:
+                    local &= G <= pad[1 + di:1 + di + G.shape[0], 1 + dk:1 + dk + G.shape[1]]
+        order = np.argsort(np.where(local, G, np.inf), axis=None)[:3]
+        starts = [(float(gi[q // points]), float(gk[q % points])) for q in order if np.isfinite(G.flat[q])]
+        starts.append((float(x[i]), float(x[k])))  # the starting point is a candidate too
         step = np.array([(hi_ - li) / (points - 1), (hk - lk) / (points - 1)])
-        u0 = np.array(bu)
-        simplex = np.array([u0, u0 + [step[0], 0.0], u0 + [0.0, step[1]]])
-        simplex = np.clip(simplex, [li, lk], [hi_, hk])
-        if np.linalg.matrix_rank(simplex[1:] - simplex[0]) < 2:
-            simplex = np.array([u0, u0 - [step[0], 0.0], u0 - [0.0, step[1]]])
-        res = scipy.optimize.minimize(lambda u: self._ssq(at(u), which), u0, method="Nelder-Mead",
-                                      bounds=[(li, hi_), (lk, hk)],
-                                      options={"initial_simplex": simplex, "xatol": 1e-4 * max(step),
-                                               "fatol": 1e-6, "maxfev": 400})
-        return at(res.x) if res.fun < best else at(bu)
+        best, bu = math.inf, starts[0]
+        for u0 in starts:
+            u0 = np.array(u0)
+            simplex = np.clip(np.array([u0, u0 + [step[0], 0.0], u0 + [0.0, step[1]]]), [li, lk], [hi_, hk])
+            if np.linalg.matrix_rank(simplex[1:] - simplex[0]) < 2:
+                simplex = np.array([u0, u0 - [step[0], 0.0], u0 - [0.0, step[1]]])
+            res = scipy.optimize.minimize(lambda u: self._ssq(at(u), which), u0, method="Nelder-Mead",
+                                          bounds=[(li, hi_), (lk, hk)],
+                                          options={"initial_simplex": simplex, "xatol": 1e-4 * max(step),
+                                                   "fatol": 1e-6, "maxfev": 400})
+            for u, v in ((res.x, float(res.fun)), (u0, self._ssq(at(u0), which))):
+                if v < best:
+                    best, bu = v, tuple(u)
+        return at(bu)
 
     def _fit_set(self, x, active, which: int):
         """Best x over the components *active* (the others held at their values in *x*)."""
@@ -586,25 +599,51 @@ class _Fitter:
         return out
 
 
-def _folds(n: int, folds: int, seed: int) -> list[np.ndarray]:
+def _folds(n: int, folds: int, seed: int, frequency=None) -> list[np.ndarray]:
+    """K = min(folds, n) folds, stratified by frequency when *frequency* is given.
+
+    Stratified: the rows in ascending frequency are cut into blocks of K neighbours and each
+    block's rows are dealt to the K folds in an order shuffled by *seed*, so every fold holds rows
+    from across the spectrum (a fold cannot take, say, all the low modes that carry a soft hub).
+    Without *frequency*: the rows shuffled by *seed*, dealt in turn.
+    """
     K = min(int(folds), n)  # folds >= 2 and n >= 3 are checked by diagnose
-    order = np.random.default_rng(seed).permutation(n)
-    return [np.sort(order[i::K]) for i in range(K)]
+    rng = np.random.default_rng(seed)
+    if frequency is None:
+        order = rng.permutation(n)
+        return [np.sort(order[i::K]) for i in range(K)]
+    by_f = np.argsort(np.asarray(frequency, dtype=float), kind="stable")
+    fold = np.empty(n, dtype=int)
+    for start in range(0, n, K):
+        block = by_f[start:start + K]
+        fold[block] = rng.permutation(K)[:block.size]
+    return [np.flatnonzero(fold == i) for i in range(K) if np.any(fold == i)]
 
 
-def _judge(obs, fitter: _Fitter, base: Evaluation, folds, ctx, cap) -> EffectResult:
+def _judge(obs, fitter: _Fitter, base: Evaluation, folds, ctx, cap, fold_fitters=None, held_base=None) -> EffectResult:
+    """Fit and judge one effect (see the module docstring).
+
+    *fold_fitters*: one fitter per fold (a second effect on top of the winner's fit on that fold's
+    training rows), else *fitter* for every fold. *held_base*: the held-out (e, e_sigma_gap, sq) the
+    effect is judged against (the winner's, for a second effect), else the base model's residuals.
+    The held-out residuals and each fold's full vector are left on *fitter* (``held``, ``fold_xs``).
+    """
     eff = fitter.eff
     n = len(obs)
     held_e = np.empty(n)
     held_es = np.full(n, np.nan)
     held_sq = np.empty(n)
     fold_values = []
+    fold_xs = []
     for which, test in enumerate(folds):  # the fitter's row sets: each fold's training rows, then all rows
-        x, active = fitter.fit(which)
+        ff = fitter if fold_fitters is None else fold_fitters[which]
+        x, active = ff.fit(which)
         vals = eff.values(x)
-        fold_values.append(tuple((eff.parameters[i].name, float(vals[i])) for i in fitter.used(x, active)))
-        ev = fitter(x)
+        fold_values.append(tuple((eff.parameters[i].name, float(vals[i])) for i in ff.used(x, active)))
+        fold_xs.append(np.array(x, dtype=float))
+        ev = ff(x)
         held_e[test], held_es[test], held_sq[test] = ev.e[test], ev.e_sigma_gap[test], ev.sq[test]
+    fitter.held, fitter.fold_xs = (held_e, held_es, held_sq), fold_xs
     x, active = fitter.fit(len(folds))
     full = fitter(x)
     used = fitter.used(x, active)
@@ -615,12 +654,12 @@ def _judge(obs, fitter: _Fitter, base: Evaluation, folds, ctx, cap) -> EffectRes
     xse = fitter.stderr(x, used)
     values = eff.values(x)
     se = np.array([(values[i] * math.log(10.0) * xse[i]) if eff.parameters[i].log else xse[i] for i in range(eff.size)])
-    before = gap_of(base.e, base.e_sigma_gap)
+    before = gap_of(base.e, base.e_sigma_gap) if held_base is None else gap_of(held_base[0], held_base[1])
     after = gap_of(held_e, held_es)
     m = int(n + np.isfinite(full.e_sigma).sum())
     p_used = max(len(used), 1 if eff.select == "all" else 0)
     crit = _aicc(float(full.sq.sum()), m, p_used) - _aicc(float(base.sq.sum()), int(n + np.isfinite(base.e_sigma).sum()), 0)
-    drop = float(base.sq.sum() - held_sq.sum())
+    drop = float((base.sq.sum() if held_base is None else held_base[2].sum()) - held_sq.sum())
     reasons = []
     if drop <= HELDOUT_CHI2_DROP:
         reasons.append(f"held-out chi-square drop {drop:.3g} <= {HELDOUT_CHI2_DROP:g}")
@@ -754,7 +793,7 @@ def diagnose(measurements, base: GapModel | None = None, effects=None, folds: in
     if not base_eval.pairing.paired.any():
         raise MeasurementError(f"{path}: nothing to pair: no observation lies within {100 * cap:g} % of a predicted mode "
                                "of the base model (check the kinds and units of the rows)")
-    fold_sets = _folds(len(obs), folds, seed)
+    fold_sets = _folds(len(obs), folds, seed, obs.frequency_hz)
     row_sets = _row_sets(len(obs), fold_sets)
     consistent = _chi2_consistent(obs, base_eval)
     results = []
@@ -781,6 +820,10 @@ def diagnose(measurements, base: GapModel | None = None, effects=None, folds: in
     if winner:
         w = winner[0]
         others = [e for e in cands if e.name != w.name]
+        # the winner refitted on every fold under the second effect, unless that would need new brake
+        # tables per fold (a winner that changes the brake, on brake rows): then it is held at its
+        # full-data fit for every fold, which leaks the held-out rows into it (optimistic, one parameter)
+        honest = not (ctx.has_brake and EFFECTS[w.name].on_brake)
         sub = []
         sub_fitters = {}
         for eff in others:
@@ -789,7 +832,12 @@ def diagnose(measurements, base: GapModel | None = None, effects=None, folds: in
                 grid = (max(5, eff.table_points // 2) if ctx.has_brake and eff.on_brake and EFFECTS[w.name].on_brake
                         else None)
                 fitter = _Fitter(obs, Evaluator(ctx, eff, [(EFFECTS[w.name], w.x)], grid=grid), eff, cap, row_sets)
-                sub.append(_judge(obs, fitter, after_eval, fold_sets, ctx, cap))
+                fold_fitters, held = None, None
+                if honest:  # each fold's second fit on top of the winner's fit on the same training rows
+                    fold_fitters = [_Fitter(obs, Evaluator(ctx, eff, [(EFFECTS[w.name], xk)], grid=grid), eff, cap, row_sets)
+                                    for xk in winner[1].fold_xs]
+                    held = winner[1].held
+                sub.append(_judge(obs, fitter, after_eval, fold_sets, ctx, cap, fold_fitters, held))
                 sub_fitters[eff.name] = fitter
             except (ImportError, ParameterError) as exc:
                 notes.append(f"{eff.name} on top of {w.name}: not evaluated ({exc})")
