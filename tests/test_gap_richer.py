@@ -122,7 +122,9 @@ def test_harmonic_asymmetry_is_found_and_reports_its_orders(tmp_path, paper_mode
     for l in splits:
         assert f"{2 * l}" in w.note
         truth = case.truth["parameters"]["splits"][str(l)]
-        assert abs(w.parameters[f"split_l{l}"][0]) == pytest.approx(truth, abs=0.003)  # 3 x the 0.1 % scatter
+        # one split from two rows of 0.1 % scatter: sd sqrt(2) x 0.1 %; 3 sd = 0.42 %, plus the
+        # empirical-Bayes shrinkage towards 0 (measured worst 0.29 %, family 1)
+        assert abs(w.parameters[f"split_l{l}"][0]) == pytest.approx(truth, abs=0.005)
     assert r.verdict["verdict"] in ("explained", "partly explained") and r.verdict["remaining_gap"] < w.heldout_gap_before
 
 
@@ -136,6 +138,6 @@ def test_two_spring_hub_recovers_both_springs(tmp_path, paper_model):
         i = w.names.index(name)
         err = abs(w.xs[i] - math.log10(t[key]))
         # within 3 standard errors (log10) of the fit plus the table's 1.3e-4 in log f, which moves
-        # the springs by at most ~0.01 decades here
+        # the springs by at most ~0.01 decades here (measured: k_phi 0.043 with se 0.028, k_w 0.0051 with se 0.0032)
         assert err <= 3 * w.x_stderrs[i] + 0.01, (name, err, w.x_stderrs[i])
     assert r.verdict["verdict"] == "explained" and w.shrink > 0.9
