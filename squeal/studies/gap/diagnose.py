@@ -1,6 +1,6 @@
 """Which unmodelled effect causes the gap: cross-validated fits, an information criterion, a decision.
 
-For every candidate effect (one parameter x, transformed: log10 for stiffnesses):
+For every candidate effect (a parameter vector x, each component transformed: log10 for stiffnesses):
 
 1. **Residuals.** At each x the predictions are re-paired with *all* observations
    (:func:`squeal.studies.gap.pairing.pair`) and each row gets its relative error e_i (the cap c when
@@ -13,17 +13,24 @@ For every candidate effect (one parameter x, transformed: log10 for stiffnesses)
    deviation. (The raw relative rate errors are reported in the ``growth_rate`` group of
    ``where``; they are folded in for every paired row, not only for fully matched sets, so that
    before and after are always sums over the same entries.)
-2. **Fit.** Bounded 1-D search: the weighted sum of squares over the fitted rows on a grid of 41
-   values over the parameter range, then Brent's bounded method in the bracket around the best
-   grid value (re-pairing at every evaluation).
+2. **Fit.** Bounded search of the weighted sum of squares over the fitted rows (re-pairing at
+   every evaluation), the components chosen by the effect's rule (:class:`_Fitter`): one
+   component on a grid of 41 values over its range, then Brent's bounded method in the bracket
+   around the best grid value; two on a grid and Nelder-Mead; an effect's inner components
+   (the asymmetry's splits) by linear least squares at every value of the others.
 3. **Cross-validation.** K = min(5, n) folds, stratified by frequency (each block of K rows
    neighbouring in frequency dealt to the K folds in an order shuffled by *seed*); each fold is fitted on
    the other rows and its own rows' residuals are the held-out ones. The held-out gap before is
    the base model's gap (it has nothing to fit), after is the gap of the held-out residuals.
 4. **Information criterion.** AICc of the full-data fit with the weighted residuals and an
-   unknown variance: ``n ln(RSS/n) + 2p + 2p(p+1)/(n-p-1)``, against p = 0 for the base.
-5. **Standard error.** From the full-data fit with the pairing held: ``se(x) = sqrt(s^2 / J^T J)``,
-   J = dr/dx by central differences, s^2 = RSS/(m - 1) over the m rows with a residual.
+   unknown variance: ``n ln(RSS/n) + 2p + 2p(p+1)/(n-p-1)``, p the components the fit uses (at
+   least 1 for a one-parameter effect), against p = 0 for the base.
+5. **Standard error.** From the full-data fit with the pairing held: ``cov(x) = s^2 (J^T J)^-1``
+   over the components used (not at a bound), J = dr/dx by central differences,
+   s^2 = RSS/(m - p) over the m rows with a residual.
+6. **Verdict.** The held-out gap left by the winner (and the second effect when it beats noise
+   on top of it) against the noise level (:func:`noise_level`): ``explained`` at most
+   :data:`VERDICT_NOISE_FACTOR` times it, else ``partly explained`` (:func:`verdict_of`).
 
 Decision rule: an effect *beats noise* when (a) its held-out weighted sum of squares is lower
 than the base's by more than 9 (a 3-sigma chi-square change for one parameter, on rows the fit

@@ -1,7 +1,10 @@
 """The library of candidate unmodelled effects: physical extensions of the base model, one module per effect.
 
-Every effect has one parameter, a range, a transform (log10 for stiffnesses and ratios), and a
-value meaning "absent" (the base model). Disc-level effects change the disc-mode predictions,
+Every effect has a parameter vector (:attr:`~.base.Effect.parameters`), each component with a
+range, a transform (log10 for stiffnesses and ratios) and a value meaning "absent" (the base
+model); an effect with several components chooses those it needs by AICc
+(:attr:`~.base.Effect.select`: all subsets for the two hub springs, forward selection for the
+asymmetry's harmonics). Disc-level effects change the disc-mode predictions,
 brake-level effects re-evaluate the projected brake with changed terms. They compose: a
 second effect is evaluated on top of a fixed first one (disc factors multiply, brake term
 changes are merged), which is how the second effect of a diagnosis is fitted.
@@ -10,10 +13,10 @@ The effects (each one's physics in its module's docstring), in the library's ord
 
 Disc level (disc modal tests; the first three also on assembly-mode and squeal rows):
 
-* :mod:`~.hub_flexibility`: elastic inner edge, rotational stiffness k_phi; absent: clamped.
+* :mod:`~.hub_flexibility`: elastic inner edge, rotational k_phi and translational k_w springs; absent: clamped.
 * :mod:`~.transverse_shear`: a thick disc, the Mindlin correction scaled by s; absent: Kirchhoff.
 * :mod:`~.in_plane_modes`: the annulus' in-plane modes join, frequencies times c; absent: none.
-* :mod:`~.disc_asymmetry`: split doublets, a lumped mass at the outer radius; absent 0.
+* :mod:`~.disc_asymmetry`: split doublets: harmonics (a mean shift, a split per family), a ring and a lumped mass; absent 0.
 
 The three disc effects that also act on assembly-mode and squeal rows swap the brake's disc
 (:attr:`~.base.Effect.swaps_disc`): the disc is coupled again to the base brake's reduced
@@ -27,8 +30,8 @@ Brake level (assembly modal tests and squeal rows, on ``build_model(cfg, project
 * :mod:`~.damping`: the modal damping ratio of the stationary parts; absent: the configured ratio.
 * :mod:`~.gyroscopic`: the centrifugal stiffening of the spinning disc, scaled; squeal rows only.
 
-Brake-level effects are tabulated on a grid of their parameter and the spectra interpolated
-between grid values (:class:`~.evaluator.Evaluator`).
+Brake-level effects are tabulated on a grid of one component (:attr:`~.base.Effect.brake_index`)
+and the spectra interpolated between grid values (:class:`~.evaluator.Evaluator`).
 
 A new effect is one module here: a subclass of :class:`~.base.Effect` with its hooks and its
 instance ``EFFECT`` (its :attr:`~.base.Effect.rank` places it in the library's order). The
