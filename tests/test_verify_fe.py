@@ -127,6 +127,11 @@ def test_verify_system_closed_form_sparse_and_dense():
         # the closed form is exact to rounding: the record's resolution is the whole tolerance
         assert abs(c.eq24.sigma - c.predicted.real) <= c.sigma_bound + 10 * EPS * abs(c.predicted)
         assert c.sigma_error < 1e-3 and c.growth_confirmed and c.resolved()  # measured 1.6e-4 (the known bias)
+    # the table names what was integrated (the system, not Eq. 24) and has no disc-frame columns
+    head = res.table().splitlines()[1].split()
+    assert "sigma_sim" in head and not any(h.startswith(("sigma_eq24", "sigma_disc", "disc")) for h in head)
+    assert all(len(row.split()) == len(head) for row in res.table().splitlines()[2:])
+    assert res.to_dict()["integrated"] == "system"
     # a second method: the dense system, exact propagator expm(S dt) (no discretisation bias)
     ex = verify_system(dense, lam, X, top=3, method="expm")
     for c, e in zip(res.checks, ex.checks):

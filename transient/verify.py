@@ -135,6 +135,9 @@ class VerificationResult:
 
     point : the OperatingPoint (None for :func:`verify_system` without one).
     stable : True when no mode passed the threshold and the least-damped ones were checked.
+    integrated : what was integrated: ``"eq24"`` (:func:`verify`: Eq. 24, and the disc frame where
+        asked) or ``"system"`` (:func:`verify_system`: the second-order system itself); names the
+        table's column of the simulated sigma.
     """
 
     point: object
@@ -142,6 +145,11 @@ class VerificationResult:
     stable: bool
     seconds: float
     notes: tuple = field(default=())
+    integrated: str = "eq24"
+
+    def __post_init__(self):
+        if self.integrated not in ("eq24", "system"):
+            raise TransientError(f"integrated must be 'eq24' or 'system' but found {self.integrated!r}")
 
     def passed(self, sigma_tol: float = 0.02, omega_tol: float = 1e-3, disc_sigma_tol: float = 0.03) -> bool:
         """Every check within the tolerances of issue 5 (relative), and resolved to *sigma_tol*
@@ -154,25 +162,30 @@ class VerificationResult:
         return True
 
     def table(self) -> str:
-        """A plain-text table: predicted and simulated sigma, omega and relative errors."""
-        head = (f"{'f_Hz':>10} {'sigma_pred':>11} {'sigma_eq24':>11} {'rel':>8} {'sigma_disc':>11} {'rel':>8} "
-                f"{'omega_rel':>9} {'disc_om':>9} {'traj':>8} {'sig_bound':>9}")
-        rows = [_where(self.point) + (" (stable: least-damped modes)" if self.stable else ""), head]
+        """A plain-text table: predicted and simulated sigma, omega and relative errors (the disc-frame
+        and trajectory columns only for :func:`verify`, where they exist)."""
+        nan = float("nan")
+        eq24 = self.integrated == "eq24"
+        sim = "sigma_eq24" if eq24 else "sigma_sim"
+        head = f"{'f_Hz':>10} {'sigma_pred':>11} {sim:>11} {'rel':>8} "
+        head += (f"{'sigma_disc':>11} {'rel':>8} {'omega_rel':>9} {'disc_om':>9} {'traj':>8} " if eq24
+                 else f"{'omega_rel':>9} ")
+        rows = [_where(self.point) + (" (stable: least-damped modes)" if self.stable else ""), head + f"{'sig_bound':>9}"]
         for c in self.checks:
             d = c.disc_frame
-            rows.append(
-                f"{c.predicted.imag / (2 * math.pi):>10.2f} {c.predicted.real:>11.5g} {c.eq24.sigma:>11.5g} "
-                f"{c.sigma_error:>8.1e} {(d.sigma if d else float('nan')):>11.5g} "
-                f"{(c.disc_sigma_error if d else float('nan')):>8.1e} {c.omega_error:>9.1e} "
-                f"{(c.disc_omega_error if d else float('nan')):>9.1e} "
-                f"{(c.trajectory_difference if c.trajectory_difference is not None else float('nan')):>8.1e} "
-                f"{(c.sigma_bound if c.sigma_bound is not None else float('nan')):>9.2e}"
-            )
+            row = f"{c.predicted.imag / (2 * math.pi):>10.2f} {c.predicted.real:>11.5g} {c.eq24.sigma:>11.5g} {c.sigma_error:>8.1e} "
+            if eq24:
+                row += (f"{(d.sigma if d else nan):>11.5g} {(c.disc_sigma_error if d else nan):>8.1e} {c.omega_error:>9.1e} "
+                        f"{(c.disc_omega_error if d else nan):>9.1e} "
+                        f"{(c.trajectory_difference if c.trajectory_difference is not None else nan):>8.1e} ")
+            else:
+                row += f"{c.omega_error:>9.1e} "
+            rows.append(row + f"{(c.sigma_bound if c.sigma_bound is not None else nan):>9.2e}")
         return "\n".join(rows)
 
     def to_dict(self) -> dict:
         p = self.point
-        return {"mu": getattr(p, "mu", None), "omega": getattr(p, "omega", None),
+        return {"integrated": self.integrated, "mu": getattr(p, "mu", None), "omega": getattr(p, "omega", None),
                 "parameters": dict(p.values) if p is not None else {},
                 "stable": self.stable, "seconds": self.seconds, "notes": list(self.notes),
                 "passed": self.passed(), "modes": [c.to_dict() for c in self.checks]}
@@ -412,7 +425,8 @@ def verify_system(system: SecondOrderSystem, eigenvalues, vectors, *, point=None
                                method=method, rtol=rtol, limits=limits, model=model, pade_order=pade_order)
 
     checks = _check_modes(spec, plans, run, rtol)
-    return VerificationResult(point, tuple(checks), is_stable, time.perf_counter() - start, tuple(notes))
+    return VerificationResult(point, tuple(checks), is_stable, time.perf_counter() - start, tuple(notes),
+                              integrated="system")
 
 
 def _check_stable(stable) -> None:
