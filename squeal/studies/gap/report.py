@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .pairing import UNCERTAINTY_FLOOR
+
 __all__ = ["result_json", "text_report", "residual_rows"]
 
 
@@ -77,13 +79,17 @@ def text_report(r) -> str:
                      f"{100 * s.heldout_gap_after:.2f} %{'' if s.significant else ' (not significant)'}")
     v = r.verdict
     if v:
+        stated = r.noise.get("rms_relative_uncertainty")
+        floor = (f" (the stated uncertainties, each at least {100 * UNCERTAINTY_FLOOR:.1f} %)"
+                 if stated is not None and v["noise_level"] > stated * (1 + 1e-12) else "")
         line = f"verdict: {v['verdict']}"
         if v["verdict"] in ("explained", "partly explained"):
             line += (f" ({100 * v['explained_fraction']:.0f} % of the held-out gap by {' + '.join(v['effects'])}); "
                      f"remaining held-out gap {100 * v['remaining_gap']:.2f} % = {v['remaining_over_noise']:.1f} x the noise "
-                     f"{100 * v['noise_level']:.2f} %")
+                     f"{100 * v['noise_level']:.2f} %{floor}")
         else:
-            line += f" (gap {100 * v['remaining_gap']:.2f} % = {v['remaining_over_noise']:.1f} x the noise {100 * v['noise_level']:.2f} %)"
+            line += (f" (gap {100 * v['remaining_gap']:.2f} % = {v['remaining_over_noise']:.1f} x the noise "
+                     f"{100 * v['noise_level']:.2f} %{floor})")
         lines.append(line)
         if v["verdict"] == "partly explained" and v.get("carried_by"):
             lines.append("  the remaining gap lies in: " + "; ".join(
