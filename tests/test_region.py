@@ -247,8 +247,11 @@ def test_reduced_tu_berlin_matches_dense_qz_exactly(tu):
     assert res.complete and res.count.unknown_inside == 0
     assert len(res) == 15
     assert_same_set(Mr, Dr, Kr, region, res, dense)
-    # measured: max distance 4.5e-10 rad/s, bounds up to 2.1e-8, largest ratio 0.039; r <= 5.3e-15
-    assert np.max(res.backward_errors) <= 64 * np.finfo(float).eps
+    # measured: max distance 4.5e-10 rad/s, bounds up to 2.1e-8, largest ratio 0.039
+    # backward errors: those of a backward-stable solve of the 2n x 2n linearisation, gamma_2n = 2n eps
+    # (1.3e-13 here); measured 5.3e-15 to 1.5e-14 (the modal basis V comes from ARPACK with a random
+    # start, so the reduced matrices and the pairs' rounding differ from run to run)
+    assert np.max(res.backward_errors) <= 2 * Mr.shape[0] * np.finfo(float).eps
 
 
 # ------------------------------------------------------------------------------------------ TU Berlin M0
