@@ -144,15 +144,16 @@ def _run(report) -> None:
     t0 = time.perf_counter()
     red_f = fe_reduction(case, ranges={"friction_scale": FRICTION_RANGE}, workers=2)
     build_f = time.perf_counter() - t0
+    solves_f = sum(red_f.full)  # snapshots with a region solve (the others refined some modes only)
     fe, fb, fs, ft = _accuracy(red_f, brake, region, "friction_scale", TEST_FRICTION, repeats=5)
     report.record("fe_reduction_friction", {"range": list(FRICTION_RANGE), "seconds": build_f, "converged": red_f.converged,
-                                            "snapshots": len(red_f.snapshots), "region_solves": sum(red_f.full or ()),
+                                            "snapshots": len(red_f.snapshots), "region_solves": solves_f,
                                             "modes": red_f.modes, "basis_columns": red_f.size, "values": list(TEST_FRICTION),
                                             "err_lambda": fe, "backward_error": fb, "stability_right": fs,
                                             "evaluation_s": ft})
     report.target(f"reduced model over friction_scale in [{lo:g}, {hi:g}] (Omega = 4 pi) reaches its tolerances",
                   red_f.converged and max(fe) <= 1e-8 and max(fb) <= 1e-10 and all(fs),
-                  f"{build_f:.1f} s: {sum(red_f.full or ())} region solves + {len(red_f.snapshots) - sum(red_f.full or ())} "
+                  f"{build_f:.1f} s: {solves_f} region solves + {len(red_f.snapshots) - solves_f} "
                   f"refinements, {red_f.modes} modes, {red_f.size} columns; at {len(TEST_FRICTION)} other values: "
                   f"err_lambda {max(fe):.1e}, backward error {max(fb):.1e}, unstable signs {sum(fs)}/{len(fs)}, "
                   f"evaluation {1e3 * statistics.median([t for ts in ft for t in ts]):.1f} ms")

@@ -56,9 +56,9 @@ Veering modes
     missing a part of the other, and its estimate stops converging while its shape assignment
     swaps between snapshots. A mode whose estimate has not halved over three region-solve steps
     joins, from then on, one block with the modes within ``veer_rtol`` of it at a common snapshot
-    (measured on the TU Berlin M0 over its friction factor 0.8-1.2: without the joins 14 modes
-    were still above the tolerances after 16 region solves, with them the build converged; over
-    Omega no mode stalls and the blocks stay as they were). In a block of several modes, where
+    (where modes do not stall, as over M0's disc speed, the blocks stay as they were; the
+    reduction over M0's friction factor, which needs the joins, is measured by
+    ``squeal bench fe-brake``). In a block of several modes, where
     two of them end on one Ritz value the block's Ritz values are assigned one-to-one to its
     modes (:func:`squeal.mode_solve.ritz_pairs`).
 
