@@ -104,6 +104,71 @@ def test_harmonic_split_against_the_rigs_ritz_disc(paper_model):
     assert errors[0] < 0.1 * 0.007 and 3.0 < errors[0] / errors[1] < 5.0, errors
 
 
+# ---------------------------------------------------------------------- lumped masses
+def _three_masses(paper_model, scale):
+    """The rig's Ritz disc (Legendre basis, code of its own) with three masses, and the diagnosis's factors for them."""
+    from squeal.bench.rig.ritz import AsymmetricDisc, PointMass
+    from squeal.studies.gap.effects.disc_asymmetry import MASS2
+
+    plate = RitzPlate(**PAPER_DISC)
+    sym = plate.modes(0, 9)
+    f0 = {int(n): float(f) for n, f in zip(sym.n, sym.frequency_hz)}
+    labels = [(0, 0)] + [(0, l) for l in range(1, 10) for _ in range(2)]  # every doublet seen twice
+    ctx = paper_model.context(_obs([f0[l] for _, l in labels], [k for k, _ in labels], [l for _, l in labels]))
+    r = 0.128  # m, inside the rim
+    masses = [(0.020 * scale, 0.0), (0.012 * scale, 0.7), (0.006 * scale, 2.1)]  # kg, rad: 0.9 % of the disc at scale 1
+    k, n, f = AsymmetricDisc(plate, tuple(PointMass(m, r, t) for m, t in masses)).modes(0, 9)
+    eff = EFFECTS["disc_asymmetry"]
+    x = eff.default_x(ctx)
+    total = sum(m for m, _ in masses)
+    x[0], x[2] = total / plate.mass, r / plate.outer_radius
+    x[MASS2], x[MASS2 + 1] = masses[1][0] / total, masses[1][1]
+    x[MASS2 + 2], x[MASS2 + 3] = masses[2][0] / total, masses[2][1]
+    factor, _ = eff.disc_terms(ctx, x)
+    sel = ctx.disc_k == 0
+    rig = {l: np.sort(f[n == l]) / f0[l] - 1 for l in range(10)}
+    model = {l: np.sort(factor[sel & (ctx.disc_n == l)]) - 1 for l in range(10)}
+    return ctx, eff, x, masses, rig, model
+
+
+def test_lumped_masses_against_the_rigs_ritz_disc(paper_model):
+    """Three balancing masses: the diagnosis's Rayleigh-Ritz on its Bessel plate modes against the rig's Legendre-Ritz disc.
+
+    Both keep every coupling, so they differ by their bases' truncation only; the first-order
+    formula ``Phi_l (T +- |Z_l|) / 2`` misses the near-degenerate (0,0)-(0,1) coupling and the second
+    order of the high families by up to 1e-2 at these sizes (measured), far above the noise of a test.
+    """
+    _, _, _, _, rig, model = _three_masses(paper_model, 1.0)
+    shift = max(float(np.max(np.abs(v))) for v in rig.values())
+    worst = max(float(np.max(np.abs(rig[l] - model[l]))) for l in rig)
+    for l in rig:
+        assert rig[l].size == model[l].size == (1 if l == 0 else 2)
+    # measured: worst 3.7e-4 (family 9) against shifts up to 2.3 %; allowed: 1/20 of the largest shift
+    assert worst < 0.05 * shift, (worst, shift)
+
+
+def test_lumped_masses_tend_to_the_first_order_formula(paper_model):
+    """Small masses: every member at ``f (1 + Phi_l (T +- |Z_l|) / 2)^(-1/2)`` (degenerate perturbation theory),
+    with Phi_l from the first-order amplitude table (computed apart from the Ritz basis)."""
+    from squeal.studies.gap.effects import disc_asymmetry as da
+
+    scale = 0.01
+    ctx, eff, x, masses, _, model = _three_masses(paper_model, scale)
+    total = x[0]
+    phi = da._amplitude(ctx, float(x[2]))
+    eta = [m / sum(mm for mm, _ in masses) * total for m, _ in masses]
+    for l in range(10):
+        row = np.flatnonzero((ctx.disc_k == 0) & (ctx.disc_n == l))[0]
+        z = abs(sum(e * np.exp(2j * l * t) for e, (_, t) in zip(eta, masses)))
+        lam = np.array([total - z, total + z]) / 2 * phi[row] if l else np.array([total * phi[row]])
+        first = np.sort(1.0 / np.sqrt(1.0 + lam)) - 1
+        shift = float(np.max(np.abs(first)))
+        # the remainder is second order, relative ~ shift / (distance to the nearest family): (0,0) and
+        # (0,1) lie 1 % apart, shift 2.3e-4 -> 0.02 (measured 0.013 at l = 0, 0.007 at l = 1; <= 1.8e-3 elsewhere)
+        rel = float(np.max(np.abs(model[l] - first))) / shift
+        assert rel < (0.1 if l <= 1 else 0.01), (l, rel)
+
+
 def _rig_diagnosis(tmp_path, model, effect, variant, seed):
     """A rig case with 0.1 % scatter, every row and label kept, diagnosed with its own effect only."""
     case = generate_case(effect, np.random.default_rng(seed), variant=variant,

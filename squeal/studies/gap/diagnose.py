@@ -436,7 +436,7 @@ class _Fitter:
     def _line(self, x, i: int, which: int, points: int = _GRID):
         """Best x over component *i* alone (the others held): grid, then Brent in the bracket."""
         lo, hi = self.eff.bounds_x[i]
-        xs = np.linspace(lo, hi, points)
+        xs = np.linspace(lo, hi, max(points, self.eff.grid_points.get(i, 0)))
 
         def at(v):
             y = np.array(x, dtype=float)
@@ -460,7 +460,8 @@ class _Fitter:
             y[i], y[k] = u
             return y
 
-        gi, gk = np.linspace(li, hi_, points), np.linspace(lk, hk, points)
+        gp = self.eff.grid_points
+        gi, gk = np.linspace(li, hi_, max(points, gp.get(i, 0))), np.linspace(lk, hk, max(points, gp.get(k, 0)))
         G = np.array([[self._ssq(at((a, b)), which) for b in gk] for a in gi])
         # Nelder-Mead (a simplex of one grid step) from the best point and from the two next-best local
         # minima of the grid: it follows the narrow curved valleys of correlated components (two edge
@@ -472,9 +473,9 @@ class _Fitter:
                 if di or dk:
                     local &= G <= pad[1 + di:1 + di + G.shape[0], 1 + dk:1 + dk + G.shape[1]]
         order = np.argsort(np.where(local, G, np.inf), axis=None)[:3]
-        starts = [(float(gi[q // points]), float(gk[q % points])) for q in order if np.isfinite(G.flat[q])]
+        starts = [(float(gi[q // gk.size]), float(gk[q % gk.size])) for q in order if np.isfinite(G.flat[q])]
         starts.append((float(x[i]), float(x[k])))  # the starting point is a candidate too
-        step = np.array([(hi_ - li) / (points - 1), (hk - lk) / (points - 1)])
+        step = np.array([(hi_ - li) / (gi.size - 1), (hk - lk) / (gk.size - 1)])
         best, bu = math.inf, starts[0]
         for u0 in starts:
             u0 = np.array(u0)
@@ -540,7 +541,7 @@ class _Fitter:
                     self._inner_on = False
                     continue
                 new = tuple(c for c in move if c not in active)
-                if not new:
+                if not new or not eff.move_allowed(move, active):
                     continue
                 y = self._line(x, new[0], which, points=17) if len(new) == 1 else self._plane(x, new, which, points=9)
                 trial.append((self._aicc(y, which, active + new), new, y))

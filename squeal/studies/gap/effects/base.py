@@ -112,6 +112,9 @@ class Effect:
     profiled: ClassVar[bool] = False
     #: The component a brake table runs along (the others held at their absent values on brake rows).
     brake_index: ClassVar[int] = 0
+    #: Grid points of a component's first search (index -> points) where the default grid is too coarse
+    #: (an angle whose effect oscillates over its range); the fit uses the larger of the two.
+    grid_points: ClassVar[dict] = {}
 
     def __post_init__(self):
         ps = (self.parameters,) if isinstance(self.parameters, Parameter) else tuple(self.parameters)
@@ -170,6 +173,10 @@ class Effect:
     def moves(self, ctx) -> tuple:
         """The steps of a forward selection (``select = "greedy"``): tuples of components added together (default: one candidate each)."""
         return tuple((c,) for c in self.candidates(ctx))
+
+    def move_allowed(self, move: tuple, active: tuple) -> bool:
+        """Whether the forward selection may try *move* with the components *active* in the fit (default: always)."""
+        return True
 
     def inner(self, ctx, x, ev, rows, weights):
         """Components the effect sets itself (``profiled``): (*x* with them set, their indices), from the
