@@ -278,6 +278,7 @@ def _asymmetry(rng, size):
     freqs, split = _split_rows(*AsymmetricDisc(plate, masses).modes(0, _N_MAX))
     rel = [abs(b - a) / (0.5 * (a + b)) for a, b in split.values()]
     params = {"added_mass_kg": total, "mass_ratio": total / plate.mass, "masses": len(masses),
+              "positions": [[m.mass, m.radius, m.angle] for m in masses],
               "mean_relative_split": float(np.mean(rel)) if rel else 0.0}
     if len(masses) == 1:  # the same mass moved to r = b, by the (0,5) mode's amplitude ratio
         W = plate.modes(0, 5).radial([masses[0].radius, plate.outer_radius])[-1]

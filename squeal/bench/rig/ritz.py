@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
+import scipy.optimize
 from numpy.polynomial import legendre as npleg
 
 from ...checks import nonnegative, positive
@@ -282,11 +283,27 @@ class AsymmetricDisc:
             M += pm.mass * np.outer(phi, phi)
         K = np.diag([c[3] ** 2 for c in cols])
         w2, vec = scipy.linalg.eigh(K, M)
-        dom = np.argmax(np.abs(vec), axis=0)
-        k = np.array([cols[d][0] for d in dom])
-        n = np.array([cols[d][1] for d in dom])
+        k, n = _family_labels(vec, np.array([c[0] for c in cols]), np.array([c[1] for c in cols]))
         keep = (k <= max_nodal_circles) & (n <= max_nodal_diameters)
         return k[keep], n[keep], np.sqrt(np.clip(w2[keep], 0.0, None)) / (2 * math.pi)
+
+
+def _family_labels(vec: np.ndarray, k: np.ndarray, n: np.ndarray) -> tuple:
+    """(k, n) of every Ritz mode (column of *vec*, M-orthonormal over the symmetric modes' functions labelled *k*, *n*).
+
+    Each family (k, n) keeps as many modes as it has functions (one for n = 0, two for a doublet):
+    the modes are assigned to the families' slots by the largest total share, the sum of the squared
+    coefficients over the family's functions (one-to-one). Labelling each mode by its largest
+    coefficient alone gave two (0,0) modes and one (0,1) where a mass mixes the two (they lie 1 %
+    apart on the paper's disc), and the rows then stood at their mean, a frequency no mode has.
+    """
+    fams = sorted(set(zip(k.tolist(), n.tolist())))
+    share = np.stack([np.sum(vec[(k == a) & (n == b)] ** 2, axis=0) for a, b in fams], axis=1)  # (modes, families)
+    slots = np.concatenate([[c] * int(np.sum((k == a) & (n == b))) for c, (a, b) in enumerate(fams)])
+    rows, cols = scipy.optimize.linear_sum_assignment(-share[:, slots])
+    fam = np.empty(vec.shape[1], dtype=int)
+    fam[rows] = slots[cols]
+    return np.array([fams[c][0] for c in fam]), np.array([fams[c][1] for c in fam])
 
 
 @dataclass(frozen=True)
@@ -342,8 +359,6 @@ class HarmonicDisc:
         M = np.eye(len(cols)) + radial[np.ix_(idx, idx)] * ang
         K = np.diag(sym.omega[idx] ** 2)
         w2, vec = scipy.linalg.eigh(K, M)
-        dom = np.argmax(np.abs(vec), axis=0)
-        k = sym.k[idx[dom]]
-        n = sym.n[idx[dom]]
+        k, n = _family_labels(vec, sym.k[idx], sym.n[idx])
         keep = (k <= max_nodal_circles) & (n <= max_nodal_diameters)
         return k[keep], n[keep], np.sqrt(np.clip(w2[keep], 0.0, None)) / (2 * math.pi)

@@ -57,6 +57,7 @@ unlabelled rows). Disc level only (it does not change the brake).
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 
 import numpy as np
 import scipy.linalg
@@ -167,7 +168,7 @@ class DiscAsymmetry(Effect):
         masses = [(m, t) for m, t in masses if m != 0.0]
         n = ctx.disc_n
         splittable = _splittable(ctx) | (n == 0)
-        f = _masses_factor(ctx, masses, rho, splittable) if masses else np.ones(n.size)
+        f = _masses_cached(ctx, masses, rho, splittable) if masses else np.ones(n.size)
         phi2 = _amplitude(ctx, rho) if ring != 0.0 else 0.0
         if ring != 0.0:
             f = f / np.sqrt(1.0 + ring * np.where(ctx.disc_n > 0, 0.5, 1.0) * phi2)
@@ -266,6 +267,25 @@ def _ritz_basis(ctx):
         return omega2, n, trig, radial, of_ctx, groups, slots, np.concatenate(order)
 
     return ctx.cached("asymmetry_ritz_basis", build)
+
+
+#: Lumped-mass solves kept per context (the searches over the other components revisit the same masses).
+_MASS_CACHE = 256
+
+
+def _masses_cached(ctx, masses, rho: float, splittable) -> np.ndarray:
+    """:func:`_masses_factor`, memoised per context on the masses and their radius (least recently used first out)."""
+    cache = ctx.cached("asymmetry_masses", OrderedDict)
+    key = (tuple((round(m, 15), round(t, 12)) for m, t in masses), round(float(rho), 12))
+    out = cache.get(key)
+    if out is None:
+        out = cache[key] = _masses_factor(ctx, masses, rho, splittable)
+        out.setflags(write=False)  # shared: callers make new arrays
+        if len(cache) > _MASS_CACHE:
+            cache.popitem(last=False)
+    else:
+        cache.move_to_end(key)
+    return out
 
 
 def _masses_factor(ctx, masses, rho: float, splittable) -> np.ndarray:
