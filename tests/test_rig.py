@@ -72,6 +72,23 @@ def test_asymmetric_disc_reduces_to_symmetric_and_splits():
         assert hi == pytest.approx(sym.frequency_hz[sym.n == n][0], rel=1e-6)  # the twin is untouched
 
 
+def test_asymmetric_disc_keeps_every_family_count_where_masses_mix_modes():
+    """Two balancing masses (a drawn bench case) mix (0,0) and (0,1), 1 % apart: each family keeps its count.
+
+    Labelled by the largest coefficient alone, two modes were (0,0) and one (0,1); the one-to-one
+    labelling by family share keeps one (0,0), two (0,1), and the frequencies themselves (the
+    eigenvalues) whatever the labels.
+    """
+    plate = RitzPlate(**PAPER_DISC)
+    masses = (PointMass(0.00559, 0.1293, 3.126), PointMass(0.02501, 0.1282, 4.026))
+    k, n, f = AsymmetricDisc(plate, masses).modes(0, 9)
+    for l in range(10):
+        assert np.sum(n == l) == (1 if l == 0 else 2), (l, f[n == l])
+    # the (0,0) mode is the lowest of the three modes near 950 Hz, the (0,1) pair the two above it
+    low = np.sort(f[n <= 1])
+    assert f[n == 0][0] == low[0] and np.allclose(np.sort(f[n == 1]), low[1:])
+
+
 def test_noise_statistics_and_reproducibility():
     rows = [Row("disc_mode", 1000.0 + i, 0, 1) for i in range(4000)]
     noise = Noise(scatter=(0.004, 0.004), missing=(0, 0), unlabelled=0.25)

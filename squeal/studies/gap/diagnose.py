@@ -472,10 +472,13 @@ class _Fitter:
             for dk in (-1, 0, 1):
                 if di or dk:
                     local &= G <= pad[1 + di:1 + di + G.shape[0], 1 + dk:1 + dk + G.shape[1]]
-        order = np.argsort(np.where(local, G, np.inf), axis=None)[:3]
+        greedy = self.eff.select == "greedy"  # a forward selection's trial: the best valley only, to a chi-square of 1e-3
+        order = np.argsort(np.where(local, G, np.inf), axis=None)[:1 if greedy else 3]
         starts = [(float(gi[q // gk.size]), float(gk[q % gk.size])) for q in order if np.isfinite(G.flat[q])]
         starts.append((float(x[i]), float(x[k])))  # the starting point is a candidate too
         step = np.array([(hi_ - li) / (gi.size - 1), (hk - lk) / (gk.size - 1)])
+        # (its decisions step by 2 in the chi-square, not by round-off)
+        tol = {"xatol": (1e-2 if greedy else 1e-4) * max(step), "fatol": 1e-3 if greedy else 1e-6, "maxfev": 80 if greedy else 400}
         best, bu = math.inf, starts[0]
         for u0 in starts:
             u0 = np.array(u0)
@@ -484,8 +487,7 @@ class _Fitter:
                 simplex = np.array([u0, u0 - [step[0], 0.0], u0 - [0.0, step[1]]])
             res = scipy.optimize.minimize(lambda u: self._ssq(at(u), which), u0, method="Nelder-Mead",
                                           bounds=[(li, hi_), (lk, hk)],
-                                          options={"initial_simplex": simplex, "xatol": 1e-4 * max(step),
-                                                   "fatol": 1e-6, "maxfev": 400})
+                                          options={"initial_simplex": simplex, **tol})
             for u, v in ((res.x, float(res.fun)), (u0, self._ssq(at(u0), which))):
                 if v < best:
                     best, bu = v, tuple(u)
