@@ -89,8 +89,6 @@ def test_energy_shares_of_the_reduced_brake_count_element_terms_once():
     """Coarse reference brake, reduced, undamped, mu = 0, Omega = 0: every mode's kinetic energy
     equals its strain energy (virial) when the friction-layer and friction-material terms are
     split by component on the expanded mesh; counting them twice or not at all breaks it."""
-    import numpy as np
-
     from squeal.model.build import build_model
     from squeal.model.config import validate
     from squeal.core.eigen import spectrum

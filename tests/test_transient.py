@@ -192,7 +192,7 @@ def test_nonlinear_contact_saturates_while_linear_grows(toy):
         r = m.simulate(z0, 5.5 / lam.real, dt=period / 12, rtol=1e-5, limits=Limits(max_rhs=400_000, wall_time=60))
         out[linear] = (r, limit_cycle(r))
     (rl, cl), (rn, cn) = out[True], out[False]
-    a_lin, a_non = rl.amplitude(), rn.amplitude()
+    a_lin = rl.amplitude()
     k = a_lin.size // 10
     # linear penalty model: grows like e^(sigma t) (sigma ~ 0.8 of Eq. 24's: the contact compliance),
     # still growing at the end, and would pull on the pads

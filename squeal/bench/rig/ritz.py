@@ -23,7 +23,6 @@ symmetric disc when the masses vanish.
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass, field
 
