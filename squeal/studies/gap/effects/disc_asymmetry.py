@@ -48,9 +48,9 @@ combination, so the family is written in what they see:
 What it represents: any circumferential variation small enough for first order (splits of a
 few per cent) with a symmetric split per family; up to three lumped masses on one radius with
 their angles (a pattern of balancing masses, splitting every family from a few numbers). What it cannot: the frequency shift of the
-second order (coupling between families by harmonics n != 2l), a split that is not symmetric
+second order of the harmonics (coupling between families by harmonics n != 2l), a split that is not symmetric
 about the mean beyond the one mean shift, a crack or a local stiffness change that also moves
-the mean of single families. Tried only when the data hold a doublet observed as two rows (or
+the mean of single families, masses at different radii (one radius for all). Tried only when the data hold a doublet observed as two rows (or
 unlabelled rows). Disc level only (it does not change the brake).
 """
 
@@ -82,7 +82,7 @@ class DiscAsymmetry(Effect):
     rank = 4
     select = "greedy"
     profiled = True
-    #: The masses' angles on grids of 1 and 2 degrees (the module docstring).
+    #: The masses' angles on grids of 2 and 3 degrees (the module docstring).
     grid_points = {MASS2 + 1: 46, MASS2 + 3: 61}
 
     def applies(self, obs) -> bool:
