@@ -239,16 +239,11 @@ def _ritz_basis(ctx):
         top = int(np.nanmax(k_obs)) if np.any(np.isfinite(k_obs)) else 0
         modes = p.modes(nodal_circles=range(top + RITZ_EXTRA[0] + 1), max_nodal_diameters=int(ctx.disc_n.max()) + RITZ_EXTRA[1])
         modes = modes.select(modes.l >= 0)
-        lo, hi = EFFECT.parameters[2].low, EFFECT.parameters[2].high
-        rhos = np.linspace(lo, hi, 41)
-        r = np.clip(rhos * p.outer_radius, p.inner_radius, p.outer_radius)
-        mass = p.mass_per_area * math.pi * (p.outer_radius**2 - p.inner_radius**2)
-        R = modes.radial(r) * math.sqrt(mass / (p.mass_per_area * p.outer_radius**2))  # (modes, radii)
-        R = np.where(modes.l[:, None] > 0, math.sqrt(2.0), 1.0) * R
         cols = [(i, 1 if l > 0 else 0) for i, l in enumerate(modes.l)] + [(i, -1) for i, l in enumerate(modes.l) if l > 0]
         idx = np.array([i for i, _ in cols])
         trig = np.array([t for _, t in cols])
-        spline = CubicSpline(rhos, R[idx], axis=1)
+        scale = np.where(modes.l[idx, None] > 0, math.sqrt(2.0), 1.0) * math.sqrt(_disc_mass(p) / (p.mass_per_area * p.outer_radius**2))
+        radial = _radius_table(ctx, lambda r: scale * modes.radial(r)[idx])  # (functions, radii)
         omega2 = modes.omega[idx] ** 2
         k, n = modes.k[idx].astype(int), np.abs(modes.l[idx]).astype(int)
         # which Ritz label each of the context's disc modes is: (k, n) with cos for l > 0, sin for l < 0
@@ -263,7 +258,6 @@ def _ritz_basis(ctx):
         for c, members in enumerate(order):
             groups[members, c] = 1.0
         slots = np.repeat(np.arange(len(fams)), [m.size for m in order])
-        radial = (lambda v: R[idx, -1] if v >= hi else spline(float(np.clip(v, lo, hi))))
         return omega2, n, trig, radial, of_ctx, groups, slots, np.concatenate(order)
 
     return ctx.cached("asymmetry_ritz_basis", build)
@@ -329,14 +323,24 @@ def _amplitude(ctx, rho: float) -> np.ndarray:
     """
     def build():
         p = ctx.model.plate
-        lo, hi = EFFECT.parameters[2].low, EFFECT.parameters[2].high
-        rhos = np.linspace(lo, hi, 41)
-        r = np.clip(rhos * p.outer_radius, p.inner_radius, p.outer_radius)
-        R = ctx.disc_modes.radial(r)  # (modes, radii)
-        psi2 = R**2 / (p.mass_per_area * p.outer_radius**2)
-        mass = p.mass_per_area * math.pi * (p.outer_radius**2 - p.inner_radius**2)
-        table = mass * np.where(ctx.disc_n[:, None] > 0, 2.0 * psi2, psi2)
-        spline = CubicSpline(rhos, table, axis=1)
-        return lambda v: table[:, -1] if v >= hi else spline(float(np.clip(v, lo, hi)))
+        n = ctx.disc_n[:, None]
+        return _radius_table(ctx, lambda r: _disc_mass(p) * np.where(n > 0, 2.0, 1.0) * ctx.disc_modes.radial(r) ** 2
+                             / (p.mass_per_area * p.outer_radius**2))
 
     return ctx.cached("asymmetry_amplitude", build)(rho)
+
+
+def _disc_mass(p) -> float:
+    """Mass of the annular plate *p* (kg)."""
+    return p.mass_per_area * math.pi * (p.outer_radius**2 - p.inner_radius**2)
+
+
+def _radius_table(ctx, values):
+    """``values(r)`` (rows, radii) tabulated on 41 radii over the range of ``mass_radius_ratio``, as a function of
+    rho = r / b: a cubic spline in rho, the table itself at the outer radius."""
+    p = ctx.model.plate
+    lo, hi = EFFECT.parameters[2].low, EFFECT.parameters[2].high
+    rhos = np.linspace(lo, hi, 41)
+    table = values(np.clip(rhos * p.outer_radius, p.inner_radius, p.outer_radius))
+    spline = CubicSpline(rhos, table, axis=1)
+    return lambda v: table[:, -1] if v >= hi else spline(float(np.clip(v, lo, hi)))
