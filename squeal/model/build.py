@@ -35,7 +35,7 @@ from ..stationary.model import Damping
 from ..stationary.contact import static_contact
 from ..stationary.reduction import craig_bampton
 
-__all__ = ["AnalysisModel", "OperatingResult", "RegionSolver", "build_model", "solve_point", "solve_fe_point", "fe_reduction",
+__all__ = ["AnalysisModel", "OperatingResult", "RegionSolver", "build_model", "static_contact_set", "solve_point", "solve_fe_point", "fe_reduction",
            "fe_region"]
 
 
@@ -198,8 +198,7 @@ def build_model(cfg: dict | Case, *, projected: bool | None = None, progress=Non
         say("static contact")
         t = time.perf_counter()
 
-        at = case.contact_point
-        contact = static_contact(wrapper, cfg["contact"]["line_pressure_pa"], mu=at.mu, omega=at.omega)
+        contact = _static_contact(case, wrapper)
         mask = contact.in_contact
         info["contact_nodes_total"] = int(mask.size)
         info["contact_nodes_active"] = int(mask.sum())
@@ -303,6 +302,28 @@ def fe_reduction(case: Case, *, ranges=None, mu: float | None = None, omega: flo
     # one pool for every step (spawned workers with one BLAS thread each); snapshot solves in parallel
     with worker_env(1), ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
         return run(lambda fn, args: [f.result() for f in [pool.submit(fn, *a) for a in args]])
+
+
+def _static_contact(case: Case, wrapper):
+    """The static contact of the reference brake *wrapper* at the case's contact point and line pressure."""
+    at = case.contact_point
+    return static_contact(wrapper, case.config["contact"]["line_pressure_pa"], mu=at.mu, omega=at.omega)
+
+
+def static_contact_set(cfg: dict | Case) -> np.ndarray | None:
+    """The nodes in contact after the static contact the build solves (a boolean mask over the contact nodes).
+
+    ``None`` where the build solves none: an imported stationary model or FE brake, or
+    ``[contact] static = false``. Costs the stationary model and the contact solve, no reduction.
+    """
+    case = as_case(cfg)
+    cfg = case.config
+    if "fe_brake" in cfg or not cfg["contact"]["static"] or cfg["stationary"]["model"] == "import":
+        return None
+    _, wrapper = _stationary_from_config(cfg)
+    if wrapper is None:
+        return None
+    return np.asarray(_static_contact(case, wrapper).in_contact, dtype=bool)
 
 
 def _build_fe(case: Case, projected, say) -> AnalysisModel:

@@ -17,10 +17,23 @@ cut-off and enrichment point); one variant per set of disc changes, cached. The 
 set parameters of the projected system, with the terms their effects add
 (:meth:`GapModel.system`).
 
+A change that is also an input of the reference brake's build (the pad modulus:
+:attr:`~squeal.studies.gap.effects.base.Effect.build_input`) moves the static contact set as well:
+softer pads close contact nodes that stiffer ones leave open, and the modes of the brake with
+another contact set differ from those of the base brake with the term alone by up to a few per
+cent. :meth:`GapModel.contact_state` re-solves the static contact (the build's, no reduction) at
+the value and, where the set differs from the base brake's, the prediction comes from a brake
+built with that set (:meth:`GapModel.contact_brake`, one build per contact set, cached) with the
+term at the value.
+
 The observations, predictions and conditions are :mod:`squeal.studies.gap.data`'s.
 """
 
 from __future__ import annotations
+
+import copy
+import dataclasses
+import math
 
 import numpy as np
 
@@ -41,6 +54,10 @@ __all__ = ["GapModel", "Context"]
 _DISC_SPAN = 2.0
 #: Brake modes are predicted up to this multiple of the highest observed frequency of the condition.
 _BRAKE_SPAN = 1.3
+#: The static contact under a build input is solved on a lattice of this many points per decade of
+#: its value (from the base value) and, between two lattice neighbours, at the value itself only
+#: where the two sets differ (within a lattice step the set is taken to change monotonically).
+_CONTACT_LATTICE = 12
 
 
 class GapModel:
@@ -65,6 +82,9 @@ class GapModel:
         self._terms: dict = {}
         self._spectra: dict = {}
         self._variants: dict = {}
+        self._contact_sets: dict = {}  # (input, value) -> contact set (bytes of the mask) or None
+        self._contact_values: dict = {}  # contact set -> (input, value) of its first solve: its brake's build
+        self._contact_brakes: dict = {}
         self._fmax_hint = 0.0  # participation only below 1.5 x the highest brake observation seen
 
     @classmethod
@@ -99,22 +119,109 @@ class GapModel:
             self._brake = model_build.build_model(self.case, projected=True)
         return self._brake
 
-    def variant(self, disc: tuple = ()):
+    def variant(self, disc: tuple = (), contact=None):
         """The brake with its disc changed by *disc* (sorted ``(name, value)`` items of
-        :data:`~squeal.studies.gap.effects.DISC_CHANGES`).
+        :data:`~squeal.studies.gap.effects.DISC_CHANGES`), on the contact set *contact*.
 
-        ``()`` is the base brake. Otherwise the base brake's reduced stationary model and contact set
-        are coupled with the changed disc modes (:meth:`variant_disc`) and projected as the base
-        brake is (:func:`squeal.model.build.build_model` with ``stationary_from`` and ``disc``). Cached per
-        *disc* (each variant costs a coupling and a projection, no new reduction).
+        ``()`` is the base brake (``contact``: a :meth:`contact_state`, ``None`` the base brake's
+        set). Otherwise that brake's reduced stationary model and contact set are coupled with the
+        changed disc modes (:meth:`variant_disc`) and projected as the base brake is
+        (:func:`squeal.model.build.build_model` with ``stationary_from`` and ``disc``). Cached per
+        *disc* and *contact* (each variant costs a coupling and a projection, no new reduction).
         """
         disc = tuple(disc)
+        brake = self.brake() if contact is None else self.contact_brake(contact)
         if not disc:
-            return self.brake()
-        if disc not in self._variants:
-            self._variants[disc] = model_build.build_model(self.cfg, projected=True, stationary_from=self.brake(),
-                                               disc=self.variant_disc(dict(disc)))
-        return self._variants[disc]
+            return brake
+        key = disc if contact is None else (disc, contact)
+        if key not in self._variants:
+            case = self.case if contact is None else self._rebuilt_case(*self._contact_values[contact])
+            self._variants[key] = model_build.build_model(case, projected=True, stationary_from=brake,
+                                                          disc=self.variant_disc(dict(disc)))
+        return self._variants[key]
+
+    # ------------------------------------------------------------------ contact state
+    def _rebuilt_case(self, name: str, value: float) -> Case:
+        """The case with the build input *name* (a ``[stationary]`` key) at *value*."""
+        cfg = copy.deepcopy(self.cfg)
+        cfg["stationary"][name] = float(value)
+        if name in cfg.get("springs", {}):
+            cfg["springs"][name] = float(value)
+        return dataclasses.replace(self.case, config=cfg)
+
+    def _contact_set(self, name: str, value: float):
+        """The static contact set (bytes of the in-contact mask) of the brake built with *name* at *value*; ``None``: no static contact."""
+        key = (name, float(f"{value:.12g}"))
+        if key not in self._contact_sets:
+            mask = model_build.static_contact_set(self._rebuilt_case(name, value))
+            state = None if mask is None else mask.tobytes()
+            self._contact_sets[key] = state
+            if state is not None:
+                self._contact_values.setdefault(state, (name, float(value)))
+        return self._contact_sets[key]
+
+    def contact_state(self, changes: dict):
+        """The static contact set of the brake under *changes*: ``None`` where it is the base brake's (or no build input changes).
+
+        The changes of effects whose change is a build input
+        (:attr:`~squeal.studies.gap.effects.base.Effect.build_input`; one at a time) are solved as
+        the build solves them: the stationary model at the value and its static contact (no
+        reduction), at the lattice points ``10^(j / 12)`` times the base value that bracket it and,
+        where those two differ, at the value itself. Models without a static contact (imported
+        stationary models, FE brakes, ``[contact] static = false``) keep their set: ``None``.
+        """
+        inputs = [(e.change, float(changes[e.change])) for e in CHANGES.values() if e.build_input and e.change in changes]
+        if not inputs:
+            return None
+        if len(inputs) > 1:
+            raise ParameterError(f"one build input at a time, but the changes set {[n for n, _ in inputs]}")
+        (name, value), = inputs
+        if not (math.isfinite(value) and value > 0):
+            raise ParameterError(f"{name} must be a positive number but found {value!r}")
+        v0 = self.cfg.get("springs", {}).get(name, self.cfg.get("stationary", {}).get(name))
+        base = None if v0 is None else self._contact_set(name, float(v0))
+        if base is None:
+            return None
+        t = _CONTACT_LATTICE * math.log10(value / v0)
+        a = math.floor(t + 1e-9)
+        state = next(st for edge, st in self._contact_breaks(name, float(v0), a) if t < edge)
+        return None if state == base else state
+
+    def _contact_breaks(self, name: str, v0: float, a: int) -> tuple:
+        """The contact sets over lattice step *a*: ((upper end, set), ...) in lattice units, ascending.
+
+        Where the sets at the two lattice points differ, the changes between them are placed by
+        bisection to 1/64 of the step (about 0.3 % of the value; both halves of every interval
+        whose ends differ are searched, so two changes in one step are both found)."""
+        key = (name, v0, a)
+        memo = self.__dict__.setdefault("_breaks", {})
+        if key not in memo:
+            at = lambda u: self._contact_set(name, v0 * 10 ** (u / _CONTACT_LATTICE))  # noqa: E731
+            pieces = [(float(a), float(a + 1), at(a), at(a + 1))]
+            out = []
+            while pieces:
+                lo, hi, slo, shi = pieces.pop()
+                if slo == shi:
+                    out.append((hi, slo))
+                elif hi - lo <= 1.0 / 64:
+                    out += [(0.5 * (lo + hi), slo), (hi, shi)]
+                else:
+                    mid = 0.5 * (lo + hi)
+                    smid = at(mid)
+                    pieces += [(mid, hi, smid, shi), (lo, mid, slo, smid)]
+            out.sort(key=lambda p: p[0])
+            out[-1] = (math.inf, out[-1][1])  # the upper lattice point itself belongs to the step above; t < inf always
+            memo[key] = tuple(out)
+        return memo[key]
+
+    def contact_brake(self, state):
+        """The brake with the contact set *state* (a :meth:`contact_state`): built as the base brake is, with the
+        build input at the first value where the set was solved (a prediction sets the input's term to its own
+        value). One build per set, cached."""
+        if state not in self._contact_brakes:
+            self._contact_brakes[state] = model_build.build_model(self._rebuilt_case(*self._contact_values[state]),
+                                                                  projected=True)
+        return self._contact_brakes[state]
 
     def variant_disc(self, changes: dict):
         """The disc modes of a variant: the configured plate's k and l (``nodal_circles``, ``max_nodal_diameters``) changed by *changes*.
@@ -145,7 +252,7 @@ class GapModel:
         extra = [m for m in (e.extra_modes(plate, value, ks, L) for e, value in varied) if m is not None]
         return CombinedModes((modes, *extra)) if extra else modes
 
-    def system(self, disc: tuple = (), names: tuple = ()):
+    def system(self, disc: tuple = (), names: tuple = (), contact=None):
         """The projected system of the :meth:`variant` brake with the terms of the brake-level changes *names*.
 
         Each change's effect adds its terms and parameters
@@ -154,10 +261,10 @@ class GapModel:
         changes.
         """
         effects = [e for e in EFFECTS.values() if not e.swaps_disc and e.change in set(names)]
-        key = (tuple(disc), tuple(e.name for e in effects))
+        key = (tuple(disc), tuple(e.name for e in effects), contact)
         if key in self._terms:
             return self._terms[key]
-        model = self.variant(disc)
+        model = self.variant(disc, contact)
         system = model.projected.system
         for e in effects:
             system = e.add_terms(system, model, self)
@@ -189,7 +296,8 @@ class GapModel:
             return self._spectra[key]
 
         disc = tuple(sorted((k, float(v)) for k, v in changes.items() if k in DISC_CHANGES))
-        model = self.variant(disc)
+        contact = self.contact_state(changes)
+        model = self.variant(disc, contact)
         ps = model.projected
         values = {}
         for name, value in changes.items():
@@ -198,7 +306,7 @@ class GapModel:
             if name not in CHANGES:
                 raise ParameterError(f"unknown brake change '{name}'")
             values.update(CHANGES[name].point_values(float(value), cond))
-        system = self.system(disc, tuple(changes))
+        system = self.system(disc, tuple(changes), contact)
         point = system.point(cond.mu, cond.omega, values or None)
         if participation:
             s = spectrum(system.at(point), point=point)

@@ -106,6 +106,10 @@ class Effect:
     #: The change swaps the brake's disc (a variant brake, :meth:`squeal.studies.gap.model.GapModel.variant`)
     #: instead of setting parameters of the projected system.
     swaps_disc: ClassVar[bool] = False
+    #: The change is also an input of the reference brake's build (a ``[stationary]`` key, e.g.
+    #: ``pad_modulus``): besides setting the term, it moves the static contact set, which the base
+    #: model re-solves (:meth:`squeal.studies.gap.model.GapModel.contact_state`).
+    build_input: ClassVar[bool] = False
     #: How the fit chooses the components: ``all``, ``subsets`` or ``greedy`` (see the module docstring).
     select: ClassVar[str] = "all"
     #: The effect sets some components itself (:meth:`inner`) at every value of the others the fit tries.

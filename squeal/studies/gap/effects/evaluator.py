@@ -6,7 +6,9 @@ the others at their absent values) (:meth:`~squeal.studies.gap.effects.base.Effe
 re-evaluation per grid value and condition, cached in the
 :class:`~squeal.studies.gap.model.Context`) and the spectra interpolated linearly between grid
 values, each mode tracked from one grid value to the next by an assignment on its eigenvalue
-(so that crossing modes keep their own growth rates).
+(so that crossing modes keep their own growth rates). An interval of the grid across which the
+brake's static contact set changes (:meth:`~squeal.studies.gap.model.GapModel.contact_state`: the
+modes jump there) is not interpolated: the brake is solved at the value itself.
 """
 
 from __future__ import annotations
@@ -84,10 +86,14 @@ class Evaluator:
     def _brake_at(self, x) -> Predictions:
         if self._table is None:
             self._table = self._build_table()
-        xs, parts = self._table
-        x = float(np.clip(x[self.effect.brake_index], xs[0], xs[-1]))
-        j = int(np.clip(np.searchsorted(xs, x) - 1, 0, xs.size - 2))
-        t = (x - xs[j]) / (xs[j + 1] - xs[j])
+        xs, parts, states = self._table
+        v = float(np.clip(x[self.effect.brake_index], xs[0], xs[-1]))
+        j = int(np.clip(np.searchsorted(xs, v) - 1, 0, xs.size - 2))
+        if states[j] != states[j + 1]:  # the contact set changes inside the interval: no interpolation
+            vec = self.effect.default_x(self.ctx)
+            vec[self.effect.brake_index] = v
+            return Predictions.concatenate([self.ctx.solve_condition(ci, self._changes_at(vec)) for ci in self.ctx.brake_conditions])
+        t = (v - xs[j]) / (xs[j + 1] - xs[j])
         out = []
         for template, F, S in parts:
             out.append(template.with_frequencies((1 - t) * F[j] + t * F[j + 1], (1 - t) * S[j] + t * S[j + 1]))
@@ -97,12 +103,12 @@ class Evaluator:
         e, ctx = self.effect, self.ctx
         n = e.table_points if self.grid is None else max(int(self.grid), 3)
         xs = e.table_grid(ctx, n)
-        per_x = []
+        per_x, states = [], []
         for x in xs:
             vec = e.default_x(ctx)
             vec[e.brake_index] = x
-            changes = dict(self._changes)
-            changes.update(e.brake_changes(ctx, vec))
+            changes = self._changes_at(vec)
+            states.append(ctx.model.contact_state(changes))
             per_x.append([ctx.solve_condition(ci, changes) for ci in ctx.brake_conditions])
         parts = []
         for c in range(len(ctx.brake_conditions)):
@@ -112,7 +118,13 @@ class Evaluator:
             S = np.array([p[c].sigma[:m] for p in per_x])
             _track(F, S)
             parts.append((template, F, S))
-        return xs, parts
+        return xs, parts, states
+
+    def _changes_at(self, vec) -> dict:
+        """The brake changes of the background and of the effect at the full vector *vec*."""
+        changes = dict(self._changes)
+        changes.update(self.effect.brake_changes(self.ctx, vec))
+        return changes
 
 
 def _track(F: np.ndarray, S: np.ndarray) -> None:
