@@ -225,6 +225,42 @@ def test_pad_stiffness_on_the_coarse_brake(tmp_path, coarse_model):
     assert any(g["grouping"] == "component" for g in r.where["before"])
 
 
+def test_a_pad_modulus_change_re_solves_the_static_contact(coarse_model):
+    """At 0.6 times the pad modulus the static contact closes one more node: the diagnosis's brake at that
+    modulus against a separate build there (its own stationary model, contact, reduction; solved unprojected).
+
+    The base brake with the ``pad_modulus`` term alone keeps the base contact set and misses it by
+    per cents; the contact brake shares with the truth only the build itself.
+    """
+    from squeal.core.eigen import spectrum
+    from squeal.model.build import build_model
+    from squeal.studies.gap.data import Condition
+
+    E = 0.6 * coarse_model.brake().brake.system.nominal_values["pad_modulus"]
+    truth = build_model(validate({"stationary": {"mesh": "coarse", "pad_modulus": E}}))
+    assert truth.info["contact_nodes_active"] == coarse_model.brake().info["contact_nodes_active"] + 1
+    point = truth.brake.system.point(0.0, 0.0)
+    full = spectrum(truth.brake.system.at(point), point=point, vectors=False).frequency_hz
+    f, _, _, _ = coarse_model.spectrum(Condition("assembly_mode"), {"pad_modulus": E})
+    assert coarse_model.contact_state({"pad_modulus": E}) is not None
+    base = coarse_model.system((), ("pad_modulus",))
+    p0 = base.point(0.0, 0.0, {"pad_modulus": E})
+    term_only = spectrum(base.at(p0), point=p0, vectors=False).frequency_hz
+
+    def band(x):
+        return np.sort(x[(x > 500) & (x < 10000)])
+
+    full, f, term_only = band(full), band(f), band(term_only)
+    assert f.size == full.size
+    err = float(np.max(np.abs(f / full - 1)))
+    n = min(term_only.size, full.size)
+    miss = float(np.max(np.abs(term_only[:n] / full[:n] - 1)))
+    # measured: 1.3e-4 (the projection away from its enrichment point, and the contact brake reduced
+    # at the lattice modulus 0.56 x, 7 % away); the term alone 3.4e-2. Allowed: 1e-3, a tenth of a test's noise
+    assert err < 1e-3, err
+    assert miss > 10 * err, (miss, err)
+
+
 def test_friction_slope_term_carries_the_clamping_force(coarse_model):
     """The unit-slope term's diagonal holds the static normal forces: per pad they add up to p A."""
     from squeal.core.friction_law import normal_forces, velocity_slope_term
