@@ -219,7 +219,7 @@ def test_pad_stiffness_on_the_coarse_brake(tmp_path, coarse_model):
     r = diagnose(read_measurements(csv), base)
     assert r.diagnosis == "pad_stiffness"
     value, se = r.winner.parameters["pad_modulus_factor"]
-    # within three standard errors, plus the linear interpolation of the 13-point table (1e-3 of the factor)
+    # within three standard errors, plus the linear interpolation of the 49-point table (1e-3 of the factor)
     assert abs(value - factor) <= 3 * se + 1e-3
     assert r.winner.shrink > 0.7
     assert any(g["grouping"] == "component" for g in r.where["before"])
