@@ -243,6 +243,10 @@ def test_a_pad_modulus_change_re_solves_the_static_contact(coarse_model):
     full = spectrum(truth.brake.system.at(point), point=point, vectors=False).frequency_hz
     f, _, _, _ = coarse_model.spectrum(Condition("assembly_mode"), {"pad_modulus": E})
     assert coarse_model.contact_state({"pad_modulus": E}) is not None
+    # the set from the base brake with the term at E (what contact_state solves) is the rebuilt brake's
+    from squeal.model.build import static_contact_set
+    assert np.array_equal(static_contact_set(coarse_model.case, {"pad_modulus": E}),
+                          static_contact_set(validate({"stationary": {"mesh": "coarse", "pad_modulus": E}})))
     base = coarse_model.system((), ("pad_modulus",))
     p0 = base.point(0.0, 0.0, {"pad_modulus": E})
     term_only = spectrum(base.at(p0), point=p0, vectors=False).frequency_hz

@@ -35,7 +35,7 @@ from ..stationary.model import Damping
 from ..stationary.contact import static_contact
 from ..stationary.reduction import craig_bampton
 
-__all__ = ["AnalysisModel", "OperatingResult", "RegionSolver", "build_model", "static_contact_set", "solve_point", "solve_fe_point", "fe_reduction",
+__all__ = ["AnalysisModel", "OperatingResult", "RegionSolver", "build_model", "reference_brake", "static_contact_set", "solve_point", "solve_fe_point", "fe_reduction",
            "fe_region"]
 
 
@@ -304,26 +304,37 @@ def fe_reduction(case: Case, *, ranges=None, mu: float | None = None, omega: flo
         return run(lambda fn, args: [f.result() for f in [pool.submit(fn, *a) for a in args]])
 
 
-def _static_contact(case: Case, wrapper):
-    """The static contact of the reference brake *wrapper* at the case's contact point and line pressure."""
+def _static_contact(case: Case, wrapper, values=None):
+    """The static contact of the reference brake *wrapper* at the case's contact point and line pressure
+    (*values*: term values on top of the model's, e.g. ``{"pad_modulus": 5e9}``)."""
     at = case.contact_point
-    return static_contact(wrapper, case.config["contact"]["line_pressure_pa"], mu=at.mu, omega=at.omega)
+    return static_contact(wrapper, case.config["contact"]["line_pressure_pa"], mu=at.mu, omega=at.omega, springs=values)
 
 
-def static_contact_set(cfg: dict | Case) -> np.ndarray | None:
-    """The nodes in contact after the static contact the build solves (a boolean mask over the contact nodes).
-
-    ``None`` where the build solves none: an imported stationary model or FE brake, or
-    ``[contact] static = false``. Costs the stationary model and the contact solve, no reduction.
-    """
+def reference_brake(cfg: dict | Case):
+    """The configured reference brake (:class:`~squeal.stationary.brake.ReferenceBrake`) on which the build solves
+    the static contact; ``None`` where it solves none (an imported stationary model or FE brake, or
+    ``[contact] static = false``)."""
     case = as_case(cfg)
     cfg = case.config
     if "fe_brake" in cfg or not cfg["contact"]["static"] or cfg["stationary"]["model"] == "import":
         return None
-    _, wrapper = _stationary_from_config(cfg)
+    return _stationary_from_config(cfg)[1]
+
+
+def static_contact_set(cfg: dict | Case, values=None, *, reference=None) -> np.ndarray | None:
+    """The nodes in contact after the static contact the build solves (a boolean mask over the contact nodes).
+
+    *values*: term values on top of the configured ones (``pad_modulus``, ``friction_layer_factor``,
+    the springs): the stationary model is exactly linear in its terms, so this is the set of the
+    brake built with those values. *reference*: the configured :func:`reference_brake`, to skip its
+    assembly. ``None`` where the build solves none. Costs the contact solve, no reduction.
+    """
+    case = as_case(cfg)
+    wrapper = reference_brake(case) if reference is None else reference
     if wrapper is None:
         return None
-    return np.asarray(_static_contact(case, wrapper).in_contact, dtype=bool)
+    return np.asarray(_static_contact(case, wrapper, values).in_contact, dtype=bool)
 
 
 def _build_fe(case: Case, projected, say) -> AnalysisModel:

@@ -153,7 +153,9 @@ class GapModel:
         """The static contact set (bytes of the in-contact mask) of the brake built with *name* at *value*; ``None``: no static contact."""
         key = (name, float(f"{value:.12g}"))
         if key not in self._contact_sets:
-            mask = model_build.static_contact_set(self._rebuilt_case(name, value))
+            reference = self.cached("reference_brake", lambda: model_build.reference_brake(self.case))
+            mask = None if reference is None else model_build.static_contact_set(self.case, {name: float(value)},
+                                                                                  reference=reference)
             state = None if mask is None else mask.tobytes()
             self._contact_sets[key] = state
             if state is not None:
@@ -165,8 +167,8 @@ class GapModel:
 
         The changes of effects whose change is a build input
         (:attr:`~squeal.studies.gap.effects.base.Effect.build_input`; one at a time) are solved as
-        the build solves them: the stationary model at the value and its static contact (no
-        reduction), at the lattice points ``10^(j / 12)`` times the base value that bracket it and,
+        the build solves them: the static contact of the reference brake with the input's term at
+        the value (the stationary model is linear in it; no reduction), at the lattice points ``10^(j / 12)`` times the base value that bracket it and,
         where those two differ, at the value itself. Models without a static contact (imported
         stationary models, FE brakes, ``[contact] static = false``) keep their set: ``None``.
         """
