@@ -105,9 +105,8 @@ def test_harmonic_split_against_the_rigs_ritz_disc(paper_model):
 
 
 # ---------------------------------------------------------------------- lumped masses
-def _three_masses(paper_model, scale, radii=(0.128, 0.128, 0.128), model_radii=None):
-    """The rig's Ritz disc (Legendre basis, code of its own) with three masses at *radii* (m), and the diagnosis's
-    factors for them (at *model_radii*, default the same)."""
+def _three_masses(paper_model, scale):
+    """The rig's Ritz disc (Legendre basis, code of its own) with three masses, and the diagnosis's factors for them."""
     from squeal.bench.rig.ritz import AsymmetricDisc, PointMass
     from squeal.studies.gap.effects.disc_asymmetry import MASS2
 
@@ -116,14 +115,13 @@ def _three_masses(paper_model, scale, radii=(0.128, 0.128, 0.128), model_radii=N
     f0 = {int(n): float(f) for n, f in zip(sym.n, sym.frequency_hz)}
     labels = [(0, 0)] + [(0, l) for l in range(1, 10) for _ in range(2)]  # every doublet seen twice
     ctx = paper_model.context(_obs([f0[l] for _, l in labels], [k for k, _ in labels], [l for _, l in labels]))
+    r = 0.128  # m, inside the rim
     masses = [(0.020 * scale, 0.0), (0.012 * scale, 0.7), (0.006 * scale, 2.1)]  # kg, rad: 0.9 % of the disc at scale 1
-    k, n, f = AsymmetricDisc(plate, tuple(PointMass(m, r, t) for (m, t), r in zip(masses, radii))).modes(0, 9)
-    model_radii = radii if model_radii is None else model_radii
+    k, n, f = AsymmetricDisc(plate, tuple(PointMass(m, r, t) for m, t in masses)).modes(0, 9)
     eff = EFFECTS["disc_asymmetry"]
     x = eff.default_x(ctx)
     total = sum(m for m, _ in masses)
-    x[0], x[2] = total / plate.mass, model_radii[0] / plate.outer_radius
-    x[MASS2 + 4], x[MASS2 + 5] = ((r - model_radii[0]) / plate.outer_radius for r in model_radii[1:])
+    x[0], x[2] = total / plate.mass, r / plate.outer_radius
     x[MASS2], x[MASS2 + 1] = masses[1][0] / total, masses[1][1]
     x[MASS2 + 2], x[MASS2 + 3] = masses[2][0] / total, masses[2][1]
     factor, _ = eff.disc_terms(ctx, x)
@@ -147,21 +145,6 @@ def test_lumped_masses_against_the_rigs_ritz_disc(paper_model):
         assert rig[l].size == model[l].size == (1 if l == 0 else 2)
     # measured: worst 3.7e-4 (family 9) against shifts up to 2.3 %; allowed: 1/20 of the largest shift
     assert worst < 0.05 * shift, (worst, shift)
-
-
-def test_lumped_masses_at_their_own_radii_against_the_rigs_ritz_disc(paper_model):
-    """Three masses at 0.128, 0.121 and 0.133 m (the rim): the radius offsets against the rig's Legendre-Ritz disc;
-    the same masses on one radius miss it by far more (the high families' amplitude grows steeply towards the rim)."""
-    radii = (0.128, 0.121, 0.133)
-    _, _, _, _, rig, model = _three_masses(paper_model, 1.0, radii)
-    _, _, _, _, _, common = _three_masses(paper_model, 1.0, radii, model_radii=(0.128,) * 3)
-    shift = max(float(np.max(np.abs(v))) for v in rig.values())
-    worst = max(float(np.max(np.abs(rig[l] - model[l]))) for l in rig)
-    missed = max(float(np.max(np.abs(rig[l] - common[l]))) for l in rig)
-    # measured: worst 3.2e-4 against shifts up to 2.1 %, one radius for all 3.4e-3; allowed: 1/20 of the largest
-    # shift (the truncation of two bases, as above), and the one-radius model at least three times worse
-    assert worst < 0.05 * shift, (worst, shift)
-    assert missed > 3 * worst, (missed, worst)
 
 
 def test_lumped_masses_tend_to_the_first_order_formula(paper_model):

@@ -43,19 +43,14 @@ combination, so the family is written in what they see:
   second order of the high families). Angles matter modulo pi (``2 l theta``) and a mirror
   pattern has the same spectrum: the second angle is searched over [0, pi/2], the third over
   [0, pi), on grids of 2 and 3 degrees (the highest family's ``2 l theta`` moves 36 and 54
-  degrees a step) before the local search;
-* ``mass2_radius_offset``, ``mass3_radius_offset``: the second and third mass at their own
-  radius, ``r_j / b = r_m / b + d_j`` with d_j in [-0.1, 0.1] (absent 0: the first mass's radius),
-  kept in [0.6, 1]: balancing masses sit where the rim has room, and the modes of high l, whose
-  amplitude grows steeply towards the rim, tell a mass at 0.9 b from one at b (their amplitude
-  there differs by a factor of about two at l = 9).
+  degrees a step) before the local search.
 
 What it represents: any circumferential variation small enough for first order (splits of a
 few per cent) with a symmetric split per family; up to three lumped masses on one radius with
-their angles and radii (a pattern of balancing masses, splitting every family from a few numbers). What it cannot: the frequency shift of the
+their angles (a pattern of balancing masses, splitting every family from a few numbers). What it cannot: the frequency shift of the
 second order of the harmonics (coupling between families by harmonics n != 2l), a split that is not symmetric
 about the mean beyond the one mean shift, a crack or a local stiffness change that also moves
-the mean of single families, more than three masses. Tried only when the data hold a doublet observed as two rows (or
+the mean of single families, masses at different radii (one radius for all). Tried only when the data hold a doublet observed as two rows (or
 unlabelled rows). Disc level only (it does not change the brake).
 """
 
@@ -100,18 +95,20 @@ class DiscAsymmetry(Effect):
 
     def candidates(self, ctx) -> tuple:
         """The lumped masses, the ring, their radius, the mean shift (the splits are set by :meth:`inner`)."""
-        return (0, 1, 2, 3, MASS2, MASS2 + 1, MASS2 + 2, MASS2 + 3, MASS2 + 4, MASS2 + 5)
+        return (0, 1, 2, 3, MASS2, MASS2 + 1, MASS2 + 2, MASS2 + 3)
 
     def moves(self, ctx) -> tuple:
         """The lumped mass or the ring, each at the outer radius or with its radius; the mean shift; a second
-        and a third mass with its angle; the second's and the third's own radius."""
-        return ((0,), (1,), (3,), (0, 2), (1, 2), (MASS2, MASS2 + 1), (MASS2 + 2, MASS2 + 3), (MASS2 + 4,), (MASS2 + 5,))
+        and a third mass with its angle."""
+        return ((0,), (1,), (3,), (0, 2), (1, 2), (MASS2, MASS2 + 1), (MASS2 + 2, MASS2 + 3))
 
     def move_allowed(self, move: tuple, active: tuple) -> bool:
-        """A second mass once the lumped mass is in, a third once the second is, a mass's own radius once the
-        mass is in (before, their shares and radii change nothing)."""
-        need = {MASS2: 0, MASS2 + 2: MASS2, MASS2 + 4: MASS2, MASS2 + 5: MASS2 + 2}
-        return all(need[c] in active for c in move if c in need)
+        """A second mass once the lumped mass is in, a third once the second is (before, their shares change nothing)."""
+        if MASS2 in move:
+            return 0 in active
+        if MASS2 + 2 in move:
+            return MASS2 in active
+        return True
 
     def inner(self, ctx, x, ev, rows, weights):
         """The split of every family with a splittable doublet the rows *rows* see, by linear least squares.
@@ -167,13 +164,11 @@ class DiscAsymmetry(Effect):
         eta, ring, rho, c = float(x[0]), float(x[1]), float(x[2]), float(x[3])
         q2, q3 = float(x[MASS2]), float(x[MASS2 + 2])
         q1 = max(1.0 - q2 - q3, 0.0)
-        lo, hi = self.parameters[2].low, self.parameters[2].high
-        r2, r3 = (float(np.clip(rho + float(x[MASS2 + j]), lo, hi)) for j in (4, 5))
-        masses = [(eta * q1, 0.0, rho), (eta * q2, float(x[MASS2 + 1]), r2), (eta * q3, float(x[MASS2 + 3]), r3)]
-        masses = [m for m in masses if m[0] != 0.0]
+        masses = [(eta * q1, 0.0), (eta * q2, float(x[MASS2 + 1])), (eta * q3, float(x[MASS2 + 3]))]
+        masses = [(m, t) for m, t in masses if m != 0.0]
         n = ctx.disc_n
         splittable = _splittable(ctx) | (n == 0)
-        f = _masses_cached(ctx, masses, splittable) if masses else np.ones(n.size)
+        f = _masses_cached(ctx, masses, rho, splittable) if masses else np.ones(n.size)
         phi2 = _amplitude(ctx, rho) if ring != 0.0 else 0.0
         if ring != 0.0:
             f = f / np.sqrt(1.0 + ring * np.where(ctx.disc_n > 0, 0.5, 1.0) * phi2)
@@ -190,9 +185,7 @@ class DiscAsymmetry(Effect):
         where = "inside the rim" if "mass_radius_ratio" in used else "at the outer radius"
         count = ("lumped_mass_ratio" in used) * (1 + sum(1 for u in ("mass2_share", "mass3_share") if u in used))
         if count:
-            own = any(u in used for u in ("mass2_radius_offset", "mass3_radius_offset"))
-            parts.append(f"{'a lumped mass' if count == 1 else f'{count} lumped masses at their angles'} "
-                         + ("at their own radii" if own and count > 1 else where))
+            parts.append(f"{'a lumped mass' if count == 1 else f'{count} lumped masses at their angles'} {where}")
         if "ring_mass_ratio" in used:
             parts.append(f"harmonic order 0 {where} (a ring mass)")
         if "mean_shift" in used:
@@ -210,8 +203,7 @@ EFFECT = DiscAsymmetry(
      Parameter("mass_radius_ratio", "1", 0.6, 1.0, 1.0), Parameter("mean_shift", "1", -0.05, 0.05, 0.0))
     + tuple(Parameter(f"split_l{l}", "1", -0.05, 0.05, 0.0) for l in range(1, MAX_SPLIT_FAMILY + 1))
     + (Parameter("mass2_share", "1", 0.0, 0.5, 0.0), Parameter("mass2_angle", "rad", 0.0, 0.5 * math.pi, None),
-       Parameter("mass3_share", "1", 0.0, 0.5, 0.0), Parameter("mass3_angle", "rad", 0.0, math.pi, None),
-       Parameter("mass2_radius_offset", "1", -0.1, 0.1, 0.0), Parameter("mass3_radius_offset", "1", -0.1, 0.1, 0.0)),
+       Parameter("mass3_share", "1", 0.0, 0.5, 0.0), Parameter("mass3_angle", "rad", 0.0, math.pi, None)),
     ("disc_mode",), "circumferential variation: harmonic splits per family, mean shift, or up to three lumped masses")
 
 
@@ -275,13 +267,13 @@ def _ritz_basis(ctx):
 _MASS_CACHE = 256
 
 
-def _masses_cached(ctx, masses, splittable) -> np.ndarray:
-    """:func:`_masses_factor`, memoised per context on the masses (least recently used first out)."""
+def _masses_cached(ctx, masses, rho: float, splittable) -> np.ndarray:
+    """:func:`_masses_factor`, memoised per context on the masses and their radius (least recently used first out)."""
     cache = ctx.cached("asymmetry_masses", OrderedDict)
-    key = tuple((round(m, 15), round(t, 12), round(r, 12)) for m, t, r in masses)
+    key = (tuple((round(m, 15), round(t, 12)) for m, t in masses), round(float(rho), 12))
     out = cache.get(key)
     if out is None:
-        out = cache[key] = _masses_factor(ctx, masses, splittable)
+        out = cache[key] = _masses_factor(ctx, masses, rho, splittable)
         out.setflags(write=False)  # shared: callers make new arrays
         if len(cache) > _MASS_CACHE:
             cache.popitem(last=False)
@@ -290,8 +282,8 @@ def _masses_cached(ctx, masses, splittable) -> np.ndarray:
     return out
 
 
-def _masses_factor(ctx, masses, splittable) -> np.ndarray:
-    """Frequency factor of every context disc mode with lumped masses ``(eta_j, theta_j, rho_j)`` (at r = rho_j b): Rayleigh-Ritz.
+def _masses_factor(ctx, masses, rho: float, splittable) -> np.ndarray:
+    """Frequency factor of every context disc mode with lumped masses ``(eta_j, theta_j)`` at r = rho b: Rayleigh-Ritz.
 
     On the real plate modes of :func:`_ritz_basis` (K = diag(omega^2), M = I + sum_j eta_j v_j v_j^T with v_j
     the functions' values at the mass times sqrt(M_disc)): every coupling between the basis modes is kept, so
@@ -302,9 +294,9 @@ def _masses_factor(ctx, masses, splittable) -> np.ndarray:
     (not *splittable*) keeps the mean of its two members.
     """
     omega2, n, trig, radial, of_ctx, groups, slots, members = _ritz_basis(ctx)
-    amp = np.array([radial(r) for _, _, r in masses])  # (masses, functions)
-    eta = np.array([m for m, _, _ in masses])
-    nt = np.outer([t for _, t, _ in masses], n)
+    amp = radial(rho)
+    eta = np.array([m for m, _ in masses])
+    nt = np.outer([t for _, t in masses], n)
     V = amp * np.where(trig > 0, np.cos(nt), np.where(trig < 0, np.sin(nt), 1.0))  # (masses, functions)
     M = np.eye(omega2.size) + (V.T * eta) @ V
     # the symmetric-definite pencil (diag(omega^2), M) through the Cholesky factor of M
