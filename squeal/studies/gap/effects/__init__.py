@@ -26,12 +26,13 @@ set and reduction are never rebuilt) and the variant projected and solved like t
 Brake level (assembly modal tests and squeal rows, on ``build_model(cfg, projected=True)``):
 
 * :mod:`~.friction_velocity_slope`: mu(v) = mu0 + mu' (v - v0), linearised; squeal rows only.
-* :mod:`~.pad_stiffness`: the ``pad_modulus`` term times a factor; absent 1.
+* :mod:`~.pad_stiffness`: the ``pad_modulus`` term times a factor, with the static contact re-solved at the modulus; absent 1.
 * :mod:`~.damping`: the modal damping ratio of the stationary parts; absent: the configured ratio.
 * :mod:`~.gyroscopic`: the centrifugal stiffening of the spinning disc, scaled; squeal rows only.
 
 Brake-level effects are tabulated on a grid of one component (:attr:`~.base.Effect.brake_index`)
-and the spectra interpolated between grid values (:class:`~.evaluator.Evaluator`).
+and the spectra interpolated between grid values (:class:`~.evaluator.Evaluator`; not across a
+change of the brake's contact set).
 
 A new effect is one module here: a subclass of :class:`~.base.Effect` with its hooks and its
 instance ``EFFECT`` (its :attr:`~.base.Effect.rank` places it in the library's order). The
