@@ -66,14 +66,15 @@ def test_the_build_solves_the_static_contact_at_the_case_point(monkeypatch):
     cfg = _configs()[1]
     seen = {}
 
-    def spy(wrapper, pressure, *, mu, omega):
-        seen.update(mu=mu, omega=omega)
+    def spy(wrapper, pressure, *, mu, omega, springs=None):
+        seen.update(mu=mu, omega=omega, springs=springs)
         raise _Stop
 
     monkeypatch.setattr(model_build, "static_contact", spy)
     with pytest.raises(_Stop):
         model_build.build_model(cfg)
     assert OperatingPoint(seen["mu"], seen["omega"]) == Case.from_config(cfg).contact_point
+    assert seen["springs"] is None  # the build's own term values, no overrides
 
 
 def test_the_gap_diagnosis_defaults_to_the_observation_point():
