@@ -55,8 +55,9 @@ _DISC_SPAN = 2.0
 #: Brake modes are predicted up to this multiple of the highest observed frequency of the condition.
 _BRAKE_SPAN = 1.3
 #: The static contact under a build input is solved on a lattice of this many points per decade of
-#: its value (from the base value) and, between two lattice neighbours, at the value itself only
-#: where the two sets differ (within a lattice step the set is taken to change monotonically).
+#: its value (from the base value) and, between two lattice neighbours whose sets differ, by
+#: bisection (:meth:`GapModel._contact_breaks`; where two neighbours agree, the set is taken to hold
+#: between them).
 _CONTACT_LATTICE = 12
 
 
@@ -85,6 +86,7 @@ class GapModel:
         self._contact_sets: dict = {}  # (input, value) -> contact set (bytes of the mask) or None
         self._contact_values: dict = {}  # contact set -> (input, value) of its first solve: its brake's build
         self._contact_brakes: dict = {}
+        self._contact_steps: dict = {}  # (input, base value, lattice step) -> the sets over the step
         self._fmax_hint = 0.0  # participation only below 1.5 x the highest brake observation seen
 
     @classmethod
@@ -168,8 +170,9 @@ class GapModel:
         The changes of effects whose change is a build input
         (:attr:`~squeal.studies.gap.effects.base.Effect.build_input`; one at a time) are solved as
         the build solves them: the static contact of the reference brake with the input's term at
-        the value (the stationary model is linear in it; no reduction), at the lattice points ``10^(j / 12)`` times the base value that bracket it and,
-        where those two differ, at the value itself. Models without a static contact (imported
+        the value (the stationary model is linear in it; no reduction), at the lattice points
+        ``10^(j / 12)`` times the base value that bracket it and, where those two differ, at the
+        points of a bisection between them (:meth:`_contact_breaks`). Models without a static contact (imported
         stationary models, FE brakes, ``[contact] static = false``) keep their set: ``None``.
         """
         inputs = [(e.change, float(changes[e.change])) for e in CHANGES.values() if e.build_input and e.change in changes]
@@ -196,7 +199,7 @@ class GapModel:
         bisection to 1/64 of the step (about 0.3 % of the value; both halves of every interval
         whose ends differ are searched, so two changes in one step are both found)."""
         key = (name, v0, a)
-        memo = self.__dict__.setdefault("_breaks", {})
+        memo = self._contact_steps
         if key not in memo:
             at = lambda u: self._contact_set(name, v0 * 10 ** (u / _CONTACT_LATTICE))  # noqa: E731
             pieces = [(float(a), float(a + 1), at(a), at(a + 1))]
